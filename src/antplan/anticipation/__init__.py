@@ -1,0 +1,1 @@
+"""Anticipation: the anticipatory cost V_AP, alternate goal states, A.P. planning, preparation."""

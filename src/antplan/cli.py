@@ -1,0 +1,70 @@
+"""The ``antplan`` command line: one sub-command module per stage under ``antplan.commands``.
+
+Each module defines ``register(subparsers)``, which adds its parser and sets ``func`` to a
+function ``run(args) -> int``. Heavy imports (torch, pyarrow, dask) happen inside ``run`` so that
+``antplan --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from antplan import __version__
+from antplan.errors import AntplanError
+
+#: Sub-command modules in the order ``antplan --help`` lists them (data flows top to bottom).
+COMMANDS = ("env", "tasks", "plan", "demo", "datagen", "train", "evaluate", "report", "reproduce")
+
+EPILOG = """examples:
+  antplan env new --seed 0 -o env.json
+  antplan env show env.json -o env.png
+  antplan tasks env.json
+  antplan plan env.json --task "A:red,B:blue" --planner fd
+run 'antplan COMMAND --help' for the options and an example of each command."""
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the examples in descriptions and epilogs as written."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="antplan",
+        description="Anticipatory planning: plan each task so that the tasks that may follow "
+        "are cheap (Dhakal, Talukder and Stein).",
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"antplan {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"antplan.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"antplan.commands.{name}":
+                continue  # a stage not implemented yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except AntplanError as exc:
+        print(f"antplan: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("antplan: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

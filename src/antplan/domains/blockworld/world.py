@@ -1,0 +1,480 @@
+"""The blockworld environment (regions, locations, blocks, obstacles, robot) and its states.
+
+An :class:`Env` is immutable after generation. Places the robot can stand at are indexed
+``0 .. L-1`` for the locations and ``L`` for the robot's start position; ``move_cost[i, j]`` is the
+integer cost of the ``move`` action between places (metric: symmetric, zero diagonal, triangle
+inequality exact). A :class:`State` stores indices, so it is small, hashable and fast to compare.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from antplan.domains.blockworld.config import RGBA, WorldConfig
+from antplan.errors import AntplanError
+from antplan.io import Fields
+from antplan.planning.base import Action, Goal, InvalidAction
+
+ENV_SCHEMA, ENV_VERSION = "antplan.blockworld.env", 1
+STATE_SCHEMA, STATE_VERSION = "antplan.blockworld.state", 1
+START = "start"
+"""Name of the robot's start place (never a location: nothing can be put there)."""
+
+Rect = tuple[float, float, float, float]
+"""Axis-aligned rectangle ``(x0, y0, x1, y1)`` with ``x0 < x1`` and ``y0 < y1``."""
+
+
+@dataclass(frozen=True)
+class Region:
+    name: str
+    colour: str
+    rect: Rect
+    locations: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Location:
+    name: str
+    region: int
+    xy: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Block:
+    name: str
+    colour: str
+
+
+@dataclass(frozen=True, slots=True)
+class State:
+    """Where every block is, where the robot stands and what it holds.
+
+    ``blocks[i]`` is the location index of block ``i`` (``-1`` while it is held), ``robot`` is a
+    place index (``L`` = the start position) and ``held`` the index of the held block or ``-1``.
+    """
+
+    blocks: tuple[int, ...]
+    robot: int
+    held: int = -1
+
+
+@dataclass(eq=False)
+class Env:
+    """A generated blockworld: geometry, move costs, initial state and task distribution."""
+
+    seed: int
+    config: WorldConfig
+    regions: tuple[Region, ...]
+    locations: tuple[Location, ...]
+    blocks: tuple[Block, ...]
+    obstacles: tuple[Rect, ...]
+    start: tuple[float, float]
+    move_cost: np.ndarray
+    initial_state: State
+    tasks: tuple = ()
+    """The task distribution: ``((Task, probability), ...)``."""
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    # -- names and indices -------------------------------------------------------------------
+    @property
+    def n_locations(self) -> int:
+        return len(self.locations)
+
+    @property
+    def start_place(self) -> int:
+        return len(self.locations)
+
+    @cached_property
+    def place_names(self) -> tuple[str, ...]:
+        return tuple(loc.name for loc in self.locations) + (START,)
+
+    @cached_property
+    def _place_index(self) -> dict[str, int]:
+        return {n.lower(): i for i, n in enumerate(self.place_names)}
+
+    @cached_property
+    def _block_index(self) -> dict[str, int]:
+        return {b.name.lower(): i for i, b in enumerate(self.blocks)}
+
+    @cached_property
+    def _region_index(self) -> dict[str, int]:
+        return {r.name.lower(): i for i, r in enumerate(self.regions)}
+
+    @cached_property
+    def location_region(self) -> np.ndarray:
+        """Region index of every location."""
+        return np.array([loc.region for loc in self.locations], dtype=np.int64)
+
+    def place(self, name: str) -> int:
+        try:
+            return self._place_index[name.lower()]
+        except KeyError:
+            raise AntplanError(
+                f"unknown place '{name}' (known: {', '.join(self.place_names)})"
+            ) from None
+
+    def location(self, name: str) -> int:
+        i = self.place(name)
+        if i == self.start_place:
+            raise AntplanError(f"'{name}' is the robot's start, not a location a block can be at")
+        return i
+
+    def block(self, name: str) -> int:
+        try:
+            return self._block_index[name.lower()]
+        except KeyError:
+            known = ", ".join(b.name for b in self.blocks)
+            raise AntplanError(f"unknown block '{name}' (known: {known})") from None
+
+    def region(self, name: str) -> int:
+        try:
+            return self._region_index[name.lower()]
+        except KeyError:
+            known = ", ".join(r.name for r in self.regions)
+            raise AntplanError(f"unknown region '{name}' (known: {known})") from None
+
+    # -- PlanningEnv protocol --------------------------------------------------------------
+    def pddl_domain(self) -> str:
+        from antplan.domains.blockworld.pddl import domain_text
+
+        return domain_text(self.config.pick_place_cost)
+
+    def pddl_problem(self, state: State, goal: Goal) -> str:
+        from antplan.domains.blockworld.pddl import problem_text
+
+        return problem_text(self, state, goal)
+
+    def apply(self, state: State, action: Action) -> tuple[State, int]:
+        """Apply one ground action (names are case-insensitive); check its preconditions."""
+        if not action:
+            raise InvalidAction("empty action")
+        name, args = action[0].lower(), action[1:]
+        try:
+            if name == "move" and len(args) == 2:
+                a, b = self.place(args[0]), self.place(args[1])
+                if state.robot != a:
+                    raise InvalidAction(
+                        f"robot is at {self.place_names[state.robot]}, not {args[0]}"
+                    )
+                return State(state.blocks, b, state.held), int(self.move_cost[a, b])
+            if name in ("pick", "place") and len(args) == 3:
+                b, loc, reg = self.block(args[0]), self.location(args[1]), self.region(args[2])
+            else:
+                raise InvalidAction(f"unknown action or wrong arity: {action}")
+        except InvalidAction:
+            raise
+        except AntplanError as exc:
+            raise InvalidAction(str(exc)) from None
+        if self.locations[loc].region != reg:
+            raise InvalidAction(f"{args[1]} is not in region {args[2]}")
+        if state.robot != loc:
+            raise InvalidAction(f"robot is at {self.place_names[state.robot]}, not {args[1]}")
+        blocks = list(state.blocks)
+        if name == "pick":
+            if state.held != -1:
+                raise InvalidAction(f"hand is not empty (holds {self.blocks[state.held].name})")
+            if blocks[b] != loc:
+                raise InvalidAction(f"block {args[0]} is not at {args[1]}")
+            blocks[b] = -1
+            return State(tuple(blocks), state.robot, b), self.config.pick_place_cost
+        if state.held != b:
+            raise InvalidAction(f"robot does not hold {args[0]}")
+        if loc in state.blocks:
+            raise InvalidAction(f"location {args[1]} is occupied")
+        blocks[b] = loc
+        return State(tuple(blocks), state.robot, -1), self.config.pick_place_cost
+
+    def satisfies(self, state: State, goal: Goal) -> bool:
+        for atom in goal.atoms:
+            pred = atom[0].lower()
+            if pred == "in-region" and len(atom) == 3:
+                loc = state.blocks[self.block(atom[1])]
+                if loc < 0 or self.locations[loc].region != self.region(atom[2]):
+                    return False
+            elif pred == "at" and len(atom) == 3:
+                if state.blocks[self.block(atom[1])] != self.location(atom[2]):
+                    return False
+            elif pred == "hand-empty" and len(atom) == 1:
+                if state.held != -1:
+                    return False
+            else:
+                raise AntplanError(f"goal atom {atom} is not a blockworld goal atom")
+        return True
+
+    # -- goals ------------------------------------------------------------------------------
+    def state_goal(self, placement: Mapping[str, str] | State) -> Goal:
+        """The exact-goal-state goal: every named block at its given location."""
+        if isinstance(placement, State):
+            placement = {
+                self.blocks[i].name: self.place_names[loc]
+                for i, loc in enumerate(placement.blocks)
+                if loc >= 0
+            }
+        seen: dict[int, str] = {}
+        atoms = []
+        for b, loc in placement.items():
+            bi, li = self.block(b), self.location(loc)
+            if li in seen:
+                raise AntplanError(f"goal puts both {seen[li]} and {b} at {loc}")
+            seen[li] = b
+            atoms.append(("at", self.blocks[bi].name, self.place_names[li]))
+        return Goal(tuple(atoms))
+
+    def check_goal(self, goal: Goal) -> None:
+        """Raise :class:`AntplanError` if ``goal`` can be satisfied by no state."""
+        per_region: dict[int, set[int]] = {}
+        at: dict[int, int] = {}
+        loc_of: dict[int, int] = {}
+        for atom in goal.atoms:
+            pred = atom[0].lower()
+            if pred == "in-region" and len(atom) == 3:
+                per_region.setdefault(self.region(atom[2]), set()).add(self.block(atom[1]))
+            elif pred == "at" and len(atom) == 3:
+                b, loc = self.block(atom[1]), self.location(atom[2])
+                if at.get(b, loc) != loc:
+                    raise AntplanError(f"goal puts block {atom[1]} at two locations")
+                if loc_of.get(loc, b) != b:
+                    raise AntplanError(f"goal puts two blocks at {atom[2]}")
+                at[b], loc_of[loc] = loc, b
+            elif pred != "hand-empty":
+                raise AntplanError(f"goal atom {atom} is not a blockworld goal atom")
+        for b, loc in at.items():
+            per_region.setdefault(self.locations[loc].region, set()).add(b)
+        for r, bs in per_region.items():
+            cap = len(self.regions[r].locations)
+            if len(bs) > cap:
+                raise AntplanError(
+                    f"goal needs {len(bs)} blocks in region {self.regions[r].name},"
+                    f" which holds only {cap}"
+                )
+        for b, loc in at.items():
+            for r, bs in per_region.items():
+                if b in bs and self.locations[loc].region != r:
+                    raise AntplanError(
+                        f"goal puts block {self.blocks[b].name} in two regions"
+                    )
+
+    # -- states -----------------------------------------------------------------------------
+    def check_state(self, state: State) -> None:
+        """Raise :class:`AntplanError` unless ``state`` is a valid state of this environment."""
+        if len(state.blocks) != len(self.blocks):
+            raise AntplanError(f"state has {len(state.blocks)} blocks, environment has {len(self.blocks)}")
+        if not 0 <= state.robot <= self.n_locations:
+            raise AntplanError(f"state: robot place {state.robot} out of range")
+        held = [i for i, loc in enumerate(state.blocks) if loc == -1]
+        if held != ([state.held] if state.held != -1 else []):
+            raise AntplanError("state: held block and blocks marked held disagree")
+        placed = [loc for loc in state.blocks if loc != -1]
+        if any(not 0 <= loc < self.n_locations for loc in placed):
+            raise AntplanError("state: block location out of range")
+        if len(set(placed)) != len(placed):
+            dup = next(loc for loc in placed if placed.count(loc) > 1)
+            names = [self.blocks[i].name for i, loc in enumerate(state.blocks) if loc == dup]
+            raise AntplanError(
+                f"state: blocks {' and '.join(names)} are both at {self.place_names[dup]}"
+            )
+
+    def occupant(self, state: State) -> np.ndarray:
+        """Block index at every location (``-1`` where free)."""
+        occ = np.full(self.n_locations, -1, dtype=np.int64)
+        for i, loc in enumerate(state.blocks):
+            if loc >= 0:
+                occ[loc] = i
+        return occ
+
+    def state_to_json(self, state: State) -> dict:
+        return {
+            "schema": STATE_SCHEMA,
+            "version": STATE_VERSION,
+            "blocks": {
+                b.name: (self.place_names[loc] if loc >= 0 else None)
+                for b, loc in zip(self.blocks, state.blocks, strict=True)
+            },
+            "robot": self.place_names[state.robot],
+            "holding": self.blocks[state.held].name if state.held >= 0 else None,
+        }
+
+    def state_from_json(self, data: dict) -> State:
+        f = Fields(data)
+        f.check_schema(STATE_SCHEMA, STATE_VERSION)
+        blocks = f.get("blocks", dict)
+        if sorted(b.lower() for b in blocks) != sorted(self._block_index):
+            raise AntplanError(
+                "field 'blocks': must name every block of the environment exactly once"
+                f" ({', '.join(b.name for b in self.blocks)})"
+            )
+        locs = [-2] * len(self.blocks)
+        for name, loc in blocks.items():
+            if loc is not None and not isinstance(loc, str):
+                raise AntplanError(f"field 'blocks.{name}': expected a location name or null")
+            try:
+                locs[self.block(name)] = -1 if loc is None else self.location(loc)
+            except AntplanError as exc:
+                raise AntplanError(f"field 'blocks.{name}': {exc}") from None
+        try:
+            robot = self.place(f.get("robot", str))
+        except AntplanError as exc:
+            raise AntplanError(f"field 'robot': {exc}") from None
+        holding = f.get("holding", (str, type(None)), None)
+        held = self.block(holding) if holding is not None else -1
+        state = State(tuple(locs), robot, held)
+        self.check_state(state)
+        return state
+
+    def random_state(self, rng: np.random.Generator, robot: int | None = None) -> State:
+        """A uniformly random injective placement of the blocks; robot at ``robot`` (default start)."""
+        locs = rng.permutation(self.n_locations)[: len(self.blocks)]
+        return State(tuple(int(x) for x in locs), self.start_place if robot is None else robot)
+
+    # -- serialisation ----------------------------------------------------------------------
+    def to_json(self) -> dict:
+        return {
+            "schema": ENV_SCHEMA,
+            "version": ENV_VERSION,
+            "seed": self.seed,
+            "config": self.config.to_json(),
+            "regions": [
+                {"name": r.name, "colour": r.colour, "rect": list(r.rect),
+                 "locations": [self.locations[i].name for i in r.locations]}
+                for r in self.regions
+            ],
+            "locations": [
+                {"name": loc.name, "region": self.regions[loc.region].name, "xy": list(loc.xy)}
+                for loc in self.locations
+            ],
+            "blocks": [{"name": b.name, "colour": b.colour} for b in self.blocks],
+            "obstacles": [list(o) for o in self.obstacles],
+            "start": list(self.start),
+            "places": list(self.place_names),
+            "move_cost": self.move_cost.tolist(),
+            "initial_state": self.state_to_json(self.initial_state),
+            "tasks": [{"task": str(t), "probability": p} for t, p in self.tasks],
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> Env:
+        from antplan.domains.blockworld.tasks import Task
+
+        f = Fields(data)
+        f.check_schema(ENV_SCHEMA, ENV_VERSION)
+        config = WorldConfig.from_json(f.get("config", dict))
+        regions_json = f.get("regions", list)
+        locs_json = f.get("locations", list)
+        region_names = [Fields(r, f"regions[{i}]").get("name", str) for i, r in enumerate(regions_json)]
+        if len(set(region_names)) != len(region_names):
+            raise AntplanError("field 'regions': region names must be unique")
+        locations = []
+        for i, lj in enumerate(locs_json):
+            lf = Fields(lj, f"locations[{i}]")
+            rname = lf.get("region", str)
+            if rname not in region_names:
+                raise AntplanError(f"field 'locations[{i}].region': unknown region '{rname}'")
+            locations.append(Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy")))
+        loc_names = [loc.name for loc in locations]
+        if len(set(loc_names)) != len(loc_names) or START in loc_names:
+            raise AntplanError("field 'locations': names must be unique and not 'start'")
+        regions = []
+        for i, rj in enumerate(regions_json):
+            rf = Fields(rj, f"regions[{i}]")
+            colour = _colour(rf, "colour")
+            members = []
+            for name in rf.get("locations", list):
+                if name not in loc_names or locations[loc_names.index(name)].region != i:
+                    raise AntplanError(f"field 'regions[{i}].locations': bad location '{name}'")
+                members.append(loc_names.index(name))
+            regions.append(Region(region_names[i], colour, _rect(rf, "rect"), tuple(members)))
+        blocks = []
+        for i, bj in enumerate(f.get("blocks", list)):
+            bf = Fields(bj, f"blocks[{i}]")
+            blocks.append(Block(bf.get("name", str), _colour(bf, "colour")))
+        if len({b.name.lower() for b in blocks}) != len(blocks):
+            raise AntplanError("field 'blocks': block names must be unique")
+        if len(blocks) >= len(locations):
+            raise AntplanError("field 'blocks': need fewer blocks than locations")
+        obstacles = tuple(_rect(Fields({"rect": o}, f"obstacles[{i}]"), "rect")
+                          for i, o in enumerate(f.get("obstacles", list)))
+        places = f.get("places", list)
+        if places != loc_names + [START]:
+            raise AntplanError("field 'places': must list the locations in order, then 'start'")
+        cost = _cost_matrix(f.get("move_cost", list), len(places))
+        env = cls(
+            seed=f.get("seed", int),
+            config=config,
+            regions=tuple(regions),
+            locations=tuple(locations),
+            blocks=tuple(blocks),
+            obstacles=obstacles,
+            start=_xy(f, "start"),
+            move_cost=cost,
+            initial_state=State((), 0),
+        )
+        try:
+            env.initial_state = env.state_from_json(f.get("initial_state", dict))
+        except AntplanError as exc:
+            raise AntplanError(f"field 'initial_state': {exc}") from None
+        tasks = []
+        for i, tj in enumerate(f.get("tasks", list)):
+            tf = Fields(tj, f"tasks[{i}]")
+            try:
+                task = Task.parse(tf.get("task", str))
+                env.check_task(task)
+            except AntplanError as exc:
+                raise AntplanError(f"field 'tasks[{i}]': {exc}") from None
+            p = tf.get("probability", (int, float))
+            if not 0 <= p <= 1:
+                raise AntplanError(f"field 'tasks[{i}].probability': expected a value in [0, 1]")
+            tasks.append((task, float(p)))
+        if tasks and abs(sum(p for _, p in tasks) - 1.0) > 1e-6:
+            raise AntplanError("field 'tasks': probabilities must sum to 1")
+        env.tasks = tuple(tasks)
+        return env
+
+    def check_task(self, task) -> None:
+        """Raise :class:`AntplanError` for unknown names or an unsatisfiable task."""
+        self.check_goal(task.goal())
+
+    def rgba(self, colour: str) -> tuple[float, float, float, float]:
+        return RGBA[colour]
+
+
+def _xy(f: Fields, key: str) -> tuple[float, float]:
+    v = f.get(key, list)
+    if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise AntplanError(f"field '{f._name(key)}': expected [x, y]")
+    return (float(v[0]), float(v[1]))
+
+
+def _rect(f: Fields, key: str) -> Rect:
+    v = f.get(key, list)
+    ok = len(v) == 4 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    if not ok or not (v[0] < v[2] and v[1] < v[3]):
+        raise AntplanError(f"field '{f._name(key)}': expected [x0, y0, x1, y1] with x0<x1, y0<y1")
+    return (float(v[0]), float(v[1]), float(v[2]), float(v[3]))
+
+
+def _colour(f: Fields, key: str) -> str:
+    c = f.get(key, str)
+    if c not in RGBA:
+        raise AntplanError(f"field '{f._name(key)}': unknown colour '{c}' (known: {', '.join(RGBA)})")
+    return c
+
+
+def _cost_matrix(rows: list, n: int) -> np.ndarray:
+    if len(rows) != n or any(not isinstance(r, list) or len(r) != n for r in rows):
+        raise AntplanError(f"field 'move_cost': expected a {n} x {n} matrix")
+    if not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for r in rows for x in r):
+        raise AntplanError("field 'move_cost': entries must be non-negative integers")
+    m = np.array(rows, dtype=np.int64)
+    if not (m == m.T).all() or m.diagonal().any():
+        raise AntplanError("field 'move_cost': must be symmetric with a zero diagonal")
+    if (m[:, None, :] > m[:, :, None] + m[None, :, :]).any():
+        raise AntplanError("field 'move_cost': violates the triangle inequality")
+    return m
+
+
+def block_names(env: Env, indices: Iterable[int]) -> list[str]:
+    return [env.blocks[i].name for i in indices]

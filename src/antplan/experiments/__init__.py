@@ -1,0 +1,1 @@
+"""Experiments: data generation, evaluation, report and the end-to-end reproduction."""
