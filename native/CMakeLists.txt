@@ -13,6 +13,6 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_native NB_STATIC binding.cpp)
+nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp)
 target_compile_options(_native PRIVATE -O3)
 install(TARGETS _native LIBRARY DESTINATION antplan)

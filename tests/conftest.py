@@ -21,3 +21,52 @@ def envs():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def greedy_plan(env, state, task):
+    """A plan for ``task`` built directly (no search): an achievability witness and an upper bound.
+
+    For each directive (block X, region R) not yet met: if R is full, move a block that no
+    directive sends to R into a free location outside R (one exists: some location is always
+    free); then carry X into a free location of R. Satisfied directives are never disturbed.
+    """
+    from antplan.domains.blockworld.world import State
+
+    assert state.held == -1
+    blocks, robot = list(state.blocks), state.robot
+    actions = []
+    wanted = {(env.block(b), env.region(r)) for b, r in task.directives}
+
+    def carry(b, dest):
+        nonlocal robot
+        src = blocks[b]
+        for a, c in ((robot, src), (src, dest)):
+            if a != c:
+                actions.append(("move", env.place_names[a], env.place_names[c]))
+            if c == src:
+                region = env.regions[env.locations[src].region].name
+                actions.append(("pick", env.blocks[b].name, env.place_names[src], region))
+        region = env.regions[env.locations[dest].region].name
+        actions.append(("place", env.blocks[b].name, env.place_names[dest], region))
+        blocks[b], robot = dest, dest
+
+    for b, r in sorted(wanted):
+        if env.locations[blocks[b]].region == r:
+            continue
+        members = env.regions[r].locations
+        free = [loc for loc in members if loc not in blocks]
+        if not free:
+            blocker = next(x for x, loc in enumerate(blocks)
+                           if loc in members and (x, r) not in wanted)
+            outside = next(loc for loc in range(env.n_locations)
+                           if loc not in blocks and env.locations[loc].region != r)
+            carry(blocker, outside)
+            free = [loc for loc in members if loc not in blocks]
+        carry(b, free[0])
+    return actions, State(tuple(blocks), robot)
+
+
+@pytest.fixture(scope="session")
+def greedy():
+    """:func:`greedy_plan` as a fixture (tests are not a package)."""
+    return greedy_plan

@@ -12,6 +12,10 @@ from typing import Any
 
 from antplan.errors import AntplanError
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+"""The process umask, read once at import (os.umask cannot be read without setting it)."""
+
 
 @contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
@@ -28,6 +32,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         raise AntplanError(f"{path}: cannot write here ({exc.strerror or exc})") from None
     os.close(fd)
     tmp_path = Path(tmp)
+    os.chmod(tmp_path, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the file the usual mode
     try:
         yield tmp_path
         os.replace(tmp_path, path)

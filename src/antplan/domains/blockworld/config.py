@@ -65,6 +65,8 @@ class WorldConfig:
             value = getattr(self, f.name)
             if isinstance(value, list):
                 object.__setattr__(self, f.name, value := tuple(value))
+            value = _typed(f.name, value, f.default)
+            object.__setattr__(self, f.name, value)
             if isinstance(value, tuple):
                 if len(value) != 2 or value[0] > value[1] or value[0] < 0:
                     raise AntplanError(f"config field '{f.name}': expected [low, high], got {value}")
@@ -92,3 +94,26 @@ class WorldConfig:
             return cls(**data)
         except TypeError as exc:
             raise AntplanError(f"config: {exc}") from None
+
+
+def _typed(name: str, value, default):
+    """``value`` checked against the type of the field's ``default`` (ints widen to floats)."""
+    def number(v, like):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return None
+        if isinstance(like, float):
+            return float(v)
+        return v if isinstance(v, int) else None
+
+    if isinstance(default, tuple):
+        items = [number(v, d) for v, d in zip(value, default, strict=False)] if isinstance(
+            value, tuple) else None
+        if items is None or len(value) != len(default) or None in items:
+            kind = "numbers" if isinstance(default[0], float) else "integers"
+            raise AntplanError(f"config field '{name}': expected [low, high] {kind}, got {value!r}")
+        return tuple(items)
+    v = number(value, default)
+    if v is None:
+        kind = "a number" if isinstance(default, float) else "an integer"
+        raise AntplanError(f"config field '{name}': expected {kind}, got {value!r}")
+    return v

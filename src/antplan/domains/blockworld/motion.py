@@ -82,10 +82,11 @@ def roadmap_distances(
     src = np.repeat(np.arange(len(nodes)), k - 1)
     dst = idx[:, 1:].ravel()
     w = dist[:, 1:].ravel()
-    keep = src < dst
+    n_p = len(places)
+    # Place-place pairs come below, once each: coo_matrix sums duplicate entries.
+    keep = (src < dst) & (dst >= n_p)
     src, dst, w = src[keep], dst[keep], w[keep]
     # Places see each other directly when the straight segment is free: exact for open space.
-    n_p = len(places)
     pi, pj = np.triu_indices(n_p, 1)
     src = np.concatenate([src, pi])
     dst = np.concatenate([dst, pj])

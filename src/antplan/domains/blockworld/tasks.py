@@ -14,6 +14,8 @@ from antplan.planning.base import Goal
 if TYPE_CHECKING:
     from antplan.domains.blockworld.world import Env
 
+TASK_SCHEMA, TASK_VERSION = "antplan.blockworld.task", 1
+
 _DIRECTIVE = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_-]*)\s*:\s*([A-Za-z][A-Za-z0-9_-]*)\s*$")
 
 
@@ -46,6 +48,27 @@ class Task:
 
     def __str__(self) -> str:
         return ",".join(f"{b}:{r}" for b, r in self.directives)
+
+    def to_json(self) -> dict:
+        """Versioned JSON: ``{"schema", "version", "directives": [{"block", "region"}, ...]}``."""
+        return {
+            "schema": TASK_SCHEMA,
+            "version": TASK_VERSION,
+            "directives": [{"block": b, "region": r} for b, r in self.directives],
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> Task:
+        """Inverse of :meth:`to_json`; errors name the offending field."""
+        from antplan.io import Fields
+
+        f = Fields(data)
+        f.check_schema(TASK_SCHEMA, TASK_VERSION)
+        directives = []
+        for i, d in enumerate(f.get("directives", list)):
+            df = Fields(d, f"directives[{i}]")
+            directives.append((df.get("block", str), df.get("region", str)))
+        return cls(tuple(directives))
 
     def goal(self) -> Goal:
         """The PDDL-level goal: ``(in-region X R)`` for every directive."""

@@ -1,0 +1,150 @@
+"""Alternate goal states of a task (paper Alg. 1, ``SetOfAlternateGoalStates``).
+
+Given the myopic (task-optimal) plan pi from s0, the candidates G_tau are every injective
+placement of the blocks pi manipulated (picked at least once) onto the locations not held by the
+blocks it did not manipulate, kept only if the resulting state satisfies the task. The blocks pi
+left alone stay where they are, so G_tau always contains pi's own end state (listed first).
+
+Robot. An exact goal state fixes the blocks only; the plan reaching it ends where it places its
+last block. A candidate's ``robot`` is therefore set to the candidate location of the block pi
+placed last (for pi's own end state this is exactly where pi ends). This place is only used by a
+learned estimator that looks at the robot; the A.P. planner executes the plan to the chosen
+candidate and continues from the end state that plan actually reaches, and the oracle scores
+candidates at those actual end states (:mod:`antplan.anticipation.planners`).
+
+Cap. Tasks with many manipulated blocks can have a huge G_tau (k blocks onto f free locations is
+f!/(f-k)!). Beyond :data:`MAX_CANDIDATES` placements we keep pi's end state plus
+``MAX_CANDIDATES - 1`` distinct placements drawn by a random generator seeded from the
+environment seed, the start state and the task (deterministic, same inputs -> same list).
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from antplan.domains.blockworld.tasks import Task
+from antplan.domains.blockworld.world import Env, State
+from antplan.planning.base import Action
+
+MAX_CANDIDATES = 5000
+"""Most alternate goal states kept per decision (see the module docstring)."""
+
+
+def manipulated_blocks(env: Env, actions: Sequence[Action]) -> list[int]:
+    """Indices of the blocks ``actions`` pick, ordered by their last ``place``."""
+    order: list[int] = []
+    for action in actions:
+        if action[0].lower() == "place":
+            b = env.block(action[1])
+            if b in order:
+                order.remove(b)
+            order.append(b)
+        elif action[0].lower() == "pick":
+            b = env.block(action[1])
+            if b not in order:
+                order.append(b)
+    return order
+
+
+def _allowed(env: Env, task: Task, moving: Sequence[int], free: Sequence[int]) -> list[list[int]]:
+    """For each moving block, the free locations where it may go without breaking the task."""
+    target = {env.block(b): env.region(r) for b, r in task.directives}
+    region = env.location_region
+    return [[loc for loc in free if b not in target or region[loc] == target[b]] for b in moving]
+
+
+def _enumerate(allowed: list[list[int]]) -> Iterator[tuple[int, ...]]:
+    """Every injective choice of one location per block from its allowed list (lexicographic)."""
+    n = len(allowed)
+    chosen: list[int] = []
+    used: set[int] = set()
+
+    def rec(i: int) -> Iterator[tuple[int, ...]]:
+        if i == n:
+            yield tuple(chosen)
+            return
+        for loc in allowed[i]:
+            if loc not in used:
+                used.add(loc)
+                chosen.append(loc)
+                yield from rec(i + 1)
+                chosen.pop()
+                used.discard(loc)
+
+    return rec(0)
+
+
+def _sample(
+    allowed: list[list[int]], count: int, rng: np.random.Generator, exclude: tuple[int, ...]
+) -> list[tuple[int, ...]]:
+    """Up to ``count`` distinct random injective placements (most constrained blocks first)."""
+    order = sorted(range(len(allowed)), key=lambda i: len(allowed[i]))
+    found: set[tuple[int, ...]] = set()
+    for _ in range(50 * count):
+        if len(found) >= count:
+            break
+        used: set[int] = set()
+        pick = [0] * len(allowed)
+        for i in order:
+            options = [loc for loc in allowed[i] if loc not in used]
+            if not options:
+                break
+            pick[i] = options[int(rng.integers(len(options)))]
+            used.add(pick[i])
+        else:
+            placement = tuple(pick)
+            if placement != exclude:
+                found.add(placement)
+    return sorted(found)
+
+
+def _with(state: State, moving: Sequence[int], placement: tuple[int, ...], robot: int) -> State:
+    blocks = list(state.blocks)
+    for b, loc in zip(moving, placement, strict=True):
+        blocks[b] = loc
+    return State(tuple(blocks), robot)
+
+
+def alternate_goal_states(
+    env: Env,
+    state0: State,
+    task: Task,
+    plan_end_state: State,
+    manipulated: Sequence[int],
+    limit: int = MAX_CANDIDATES,
+) -> list[State]:
+    """G_tau of Alg. 1: pi's end state first, then the other placements that satisfy ``task``.
+
+    ``manipulated`` are the block indices pi picked, in the order of :func:`manipulated_blocks`
+    (the last one decides the candidates' robot place). Every returned state satisfies the task,
+    has an empty hand, and agrees with ``state0`` on the blocks pi did not manipulate.
+    """
+    moving = list(dict.fromkeys(int(b) for b in manipulated))
+    if not moving:
+        return [plan_end_state]
+    moving_set = set(moving)
+    held = {state0.blocks[b] for b in range(len(env.blocks)) if b not in moving_set}
+    free = [loc for loc in range(env.n_locations) if loc not in held]
+    allowed = _allowed(env, task, moving, free)
+    mine = tuple(plan_end_state.blocks[b] for b in moving)
+    last = len(moving) - 1
+
+    out = [plan_end_state]
+    placements: list[tuple[int, ...]] = []
+    capped = False
+    for placement in _enumerate(allowed):
+        if placement == mine:
+            continue
+        placements.append(placement)
+        if len(placements) >= limit:
+            capped = True
+            break
+    if capped:
+        key = f"{env.seed}|{state0.blocks}|{state0.robot}|{task}".encode()
+        rng = np.random.default_rng(zlib.crc32(key))
+        placements = _sample(allowed, limit - 1, rng, mine)
+    out += [_with(state0, moving, p, p[last]) for p in placements]
+    return out

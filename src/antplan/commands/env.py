@@ -1,0 +1,135 @@
+"""``antplan env new`` / ``antplan env show``: generate an environment, draw a scene."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Blockworld environments (paper section VI): procedurally generated from an integer seed.
+
+  new   generate the environment of a seed (regions, locations, blocks, obstacles, the robot's
+        start, roadmap move costs, initial state and task distribution) and write it as JSON
+  show  draw an environment, a state of it and optionally a plan from that state as a PNG"""
+
+EPILOG = """\
+examples:
+  antplan env new --seed 0 -o env.json
+  antplan env show env.json -o env.png
+  antplan plan env.json --task A:red --json > plan.json
+  antplan env show env.json --plan plan.json -o plan.png"""
+
+NEW_DESCRIPTION = """\
+Generate the environment of --seed with the built-in configuration (docs/environment.md) or
+the one in --config (a JSON object of WorldConfig fields; missing fields keep their defaults).
+The same seed and configuration always give the same bytes.
+
+Seed ranges by convention: training 0-9999, test 10000-19999, evaluation 20000+."""
+
+NEW_EPILOG = """\
+examples:
+  antplan env new --seed 0 -o env.json
+  antplan env new --seed 20000 --config world.json -o runs/env-20000.json"""
+
+SHOW_DESCRIPTION = """\
+Draw an environment as a PNG: regions as coloured rectangles (slot numbers beside them), blocks
+as squares in their colour with their letter (white clutter blocks with a black edge),
+obstacles hatched grey, the start as a star and the robot as a black ring around its place.
+With --plan, the robot's moves are numbered arrows: dashed grey with an empty hand, solid in the
+carried block's colour (labelled N:BLOCK) when carrying. --plan takes the JSON of
+'antplan plan --json' or a bare list of actions [["move", "start", "red_0"], ...]."""
+
+SHOW_EPILOG = """\
+examples:
+  antplan env show env.json -o env.png
+  antplan env show env.json --state state.json -o state.png
+  antplan env show env.json --plan plan.json -o plan.png --title 'task A:red'"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from antplan.cli import HelpFormatter
+
+    p = subparsers.add_parser(
+        "env",
+        help="generate an environment (new) or draw one (show)",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    sub = p.add_subparsers(dest="env_command", metavar="ACTION", required=True)
+
+    new = sub.add_parser(
+        "new",
+        help="generate the environment of a seed",
+        description=NEW_DESCRIPTION,
+        epilog=NEW_EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    new.add_argument("--seed", type=int, required=True, metavar="N", help="environment seed")
+    new.add_argument(
+        "--config",
+        metavar="CONFIG.json",
+        help="generator configuration (default: the built-in one)",
+    )
+    new.add_argument("-o", "--output", required=True, metavar="ENV.json", help="output file")
+    new.set_defaults(func=run_new)
+
+    show = sub.add_parser(
+        "show",
+        help="draw an environment, a state and a plan as a PNG",
+        description=SHOW_DESCRIPTION,
+        epilog=SHOW_EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    show.add_argument("env", metavar="ENV.json", help="environment file")
+    show.add_argument(
+        "--state",
+        metavar="STATE.json",
+        help="state to draw (default: the environment's initial state)",
+    )
+    show.add_argument("--plan", metavar="PLAN.json", help="plan to draw from that state")
+    show.add_argument("--title", default=None, help="picture title (default: the seed)")
+    show.add_argument("-o", "--output", required=True, metavar="OUT.png", help="output PNG")
+    show.set_defaults(func=run_show)
+
+
+def describe(env) -> str:
+    """A one-line summary of an environment."""
+    n_white = sum(b.colour == "white" for b in env.blocks)
+    names = [r.name for r in env.regions]
+    return (
+        f"environment {env.seed}: {len(env.regions)} regions ({', '.join(names)}),"
+        f" {env.n_locations} locations, {len(env.blocks)} blocks ({n_white} white),"
+        f" {len(env.obstacles)} obstacles, {len(env.tasks)} tasks"
+    )
+
+
+def run_new(args: argparse.Namespace) -> int:
+    from antplan.domains.blockworld import WorldConfig, generate
+    from antplan.errors import AntplanError
+    from antplan.io import load_with, write_json_atomic
+
+    if args.seed < 0:
+        raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
+    config = load_with(args.config, WorldConfig.from_json) if args.config else None
+    env = generate(args.seed, config)
+    write_json_atomic(args.output, env.to_json())
+    print(f"{describe(env)}; wrote {args.output}")
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from antplan.commands._inputs import load_env, load_plan, load_state
+    from antplan.domains.blockworld.render import render_png
+    from antplan.errors import AntplanError
+
+    env = load_env(args.env)
+    state = load_state(env, args.state)
+    actions = load_plan(args.plan) if args.plan else []
+    try:
+        render_png(args.output, env, state, actions, title=args.title or "auto")
+    except AntplanError as exc:
+        if args.plan:
+            raise AntplanError(f"{args.plan}: {exc}") from None
+        raise
+    print(f"wrote {args.output}")
+    return 0

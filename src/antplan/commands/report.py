@@ -1,0 +1,58 @@
+"""``antplan report``: Table I, the cost-per-task-index figure and an example from results."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+DESCRIPTION = """\
+Summarise an 'antplan evaluate' results folder (paper Table I and Fig. 5):
+  table.md / table.csv   average cost per task per planner with a 95 % interval, the improvement
+                         over myopic with a paired 95 % bootstrap interval over sequences, beside
+                         the paper's figures (827.8 / 785.1 / 779.0 / 735.9), and the fraction of
+                         oracle-ap's improvement that ap achieves where the oracle ran
+  cost_by_index.png      average cost at each task index, one line per planner, 95 % bands
+  example.png            one sequence replayed for myopic and ap side by side
+  summary.json           all of the above as numbers"""
+
+EPILOG = """\
+examples:
+  antplan report results -o report
+  antplan report runs/small/results -o /tmp/report --no-example"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from antplan.cli import HelpFormatter
+
+    p = subparsers.add_parser(
+        "report",
+        help="Table I and figures from evaluation results",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    p.add_argument("results", metavar="RESULTS", help="folder written by antplan evaluate")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="report folder")
+    p.add_argument(
+        "--no-example",
+        action="store_true",
+        help="skip the example figure (it replays one sequence with the model)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from antplan.experiments.report import write_report
+
+    summary = write_report(args.results, args.output, example=not args.no_example)
+    print((Path(args.output) / "table.md").read_text(), end="")
+    if summary.get("example"):
+        print(f"example: {summary['example']}", file=sys.stderr)
+    print(
+        f"antplan report: wrote table.md, table.csv, cost_by_index.png"
+        f"{', example.png' if summary.get('example') else ''}, summary.json in {args.output}",
+        file=sys.stderr,
+    )
+    return 0

@@ -1,0 +1,74 @@
+"""``antplan train``: fit the anticipatory-cost GNN to a labelled data set (paper section V-C)."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = """\
+Train the graph neural network that estimates the anticipatory cost V_AP(s) of a state (three
+SAGEConv layers with LeakyReLU, mean pooling, a linear head) on the data set made by
+'antplan datagen'. Defaults are the paper's: mean absolute error, Adam with learning rate 0.01,
+batch size 8, 10 epochs. Graphs are built once and cached under DATA/cache/.
+
+Writes MODEL (the checkpoint) and beside it MODEL-stem.config.json (the training
+configuration), .curve.csv and .curve.png (train and validation MAE per epoch) and
+.quality.json: on the --val data, MAE, MAE / mean V_AP and the within-environment Spearman rank
+correlation of estimate and true V_AP, each beside the baseline that predicts the training mean."""
+
+EPILOG = """\
+examples:
+  antplan train data/train --val data/test -o model.pt
+  antplan train data/train --val data/test -o runs/h32/model.pt --hidden 32 --seed 1
+  antplan train data/train -o model.pt --epochs 2 --robot-node"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from antplan.cli import HelpFormatter
+
+    p = subparsers.add_parser(
+        "train",
+        help="train the anticipatory-cost estimator (GNN)",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    p.add_argument("data", metavar="DATA", help="training data set folder")
+    p.add_argument("--val", metavar="DATA", default=None,
+                   help="validation data set folder (held-out test environments)")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL.pt", help="checkpoint path")
+    p.add_argument("--epochs", type=int, default=10, help="epochs (default: 10)")
+    p.add_argument("--batch-size", type=int, default=8, help="graphs per step (default: 8)")
+    p.add_argument("--lr", type=float, default=0.01, help="Adam learning rate (default: 0.01)")
+    p.add_argument("--hidden", type=int, default=64, help="SAGEConv width (default: 64)")
+    p.add_argument("--seed", type=int, default=0, help="seed of weights and data order (default: 0)")
+    p.add_argument("--robot-node", action="store_true", help="add a robot node to each graph")
+    p.add_argument("--raw-target", action="store_true",
+                   help="train on raw cost units instead of V_AP / training mean")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    p.add_argument("--cache-dir", default=None, metavar="DIR",
+                   help="graph cache folder (default: DATA/cache)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from antplan.learning.train import TrainConfig, train
+
+    config = TrainConfig(
+        train=args.data,
+        output=args.output,
+        val=args.val,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        hidden=args.hidden,
+        seed=args.seed,
+        robot_node=args.robot_node,
+        normalise_target=not args.raw_target,
+        threads=args.threads,
+        cache_dir=args.cache_dir,
+    )
+    train(config, log=lambda msg: print(f"antplan train: {msg}", file=sys.stderr, flush=True))
+    print(config.output)
+    return 0

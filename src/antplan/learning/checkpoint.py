@@ -1,0 +1,94 @@
+"""Model checkpoints: a plain dict saved atomically, loaded with ``weights_only=True``.
+
+Contents: ``format``/``format_version``, ``domain``, ``feature_schema_version`` (of the graphs
+the model was trained on), ``graph`` (graph options, e.g. the robot node), ``model``
+(:class:`~antplan.learning.model.ModelConfig`), ``train`` (the TrainConfig as JSON),
+``target_scale`` (the model predicts V_AP / target_scale) and ``state_dict``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from antplan.domains.blockworld.graph import FEATURE_SCHEMA_VERSION
+from antplan.errors import AntplanError
+from antplan.io import atomic_path
+from antplan.learning.model import AntModel, ModelConfig
+
+FORMAT = "antplan.checkpoint"
+FORMAT_VERSION = 1
+
+
+@dataclass
+class Checkpoint:
+    """A loaded checkpoint: the model (eval mode) and what it needs at inference."""
+
+    model: AntModel
+    target_scale: float
+    robot: bool
+    train: dict[str, Any]
+
+
+def save_checkpoint(
+    path: str | os.PathLike,
+    model: AntModel,
+    *,
+    target_scale: float,
+    robot: bool,
+    train: dict[str, Any],
+) -> None:
+    """Write the checkpoint atomically (a reader never sees half a file)."""
+    data = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "domain": "blockworld",
+        "feature_schema_version": FEATURE_SCHEMA_VERSION,
+        "graph": {"robot": bool(robot)},
+        "model": model.config.to_json(),
+        "train": train,
+        "target_scale": float(target_scale),
+        "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
+    }
+    with atomic_path(path) as tmp:
+        torch.save(data, tmp)
+
+
+def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
+    """Load and check a checkpoint; any problem is a one-line :class:`AntplanError`."""
+    path = Path(path)
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise AntplanError(f"{path}: no such checkpoint") from None
+    except Exception as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
+        raise AntplanError(f"{path}: not a readable antplan checkpoint ({first})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise AntplanError(f"{path}: not an antplan checkpoint (field 'format' != '{FORMAT}')")
+    if data.get("format_version") != FORMAT_VERSION:
+        raise AntplanError(
+            f"{path}: checkpoint format version {data.get('format_version')}, "
+            f"this antplan reads {FORMAT_VERSION}"
+        )
+    schema = data.get("feature_schema_version")
+    if schema != FEATURE_SCHEMA_VERSION:
+        raise AntplanError(
+            f"{path}: trained on graph feature schema {schema}, this antplan builds schema "
+            f"{FEATURE_SCHEMA_VERSION}; retrain with 'antplan train'"
+        )
+    try:
+        config = ModelConfig.from_json(data["model"])
+        model = AntModel(config)
+        model.load_state_dict(data["state_dict"], strict=True)
+        scale = float(data["target_scale"])
+        robot = bool(data["graph"]["robot"])
+    except (KeyError, TypeError, RuntimeError, AntplanError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
+        raise AntplanError(f"{path}: damaged checkpoint ({first})") from None
+    model.eval()
+    return Checkpoint(model=model, target_scale=scale, robot=robot, train=data.get("train", {}))

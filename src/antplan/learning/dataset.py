@@ -1,0 +1,197 @@
+"""Labelled state graphs of a data set folder, built once and cached (paper section V-B/V-C).
+
+:class:`GraphSet` holds every graph of a data set as a few flat tensors (node features, edges
+with per-graph node indices, CSR-style pointers, labels). ``gs[i]`` is a PyTorch Geometric
+``Data``, so the set works wherever a list of ``Data`` does; :meth:`GraphSet.epoch` lays a whole
+epoch out batch after batch so that a training step only slices contiguous ranges (no per-step
+collate). Graphs come from the domain's vectorised ``state_graphs`` (blockworld: graph.py).
+
+The cache file ``<cache_dir>/graphs-<fingerprint>.pt`` (default ``cache_dir = <data>/cache``)
+is keyed by a SHA-256 over the shards' names and bytes, the feature schema version and the
+graph options: changed data, schema or options build anew, unchanged ones load the file
+(``torch.load(..., weights_only=True)``; only plain tensors and strings are stored).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch_geometric.data import Data
+
+from antplan.anticipation.labels import EnvLabels, dataset_shards, read_shard
+from antplan.domains.blockworld import graph as bw_graph
+from antplan.errors import AntplanError
+from antplan.io import atomic_path
+
+CACHE_VERSION = 1
+"""Layout of the cache file itself (independent of the feature schema)."""
+_FIELDS = ("x", "edge_index", "node_ptr", "edge_ptr", "y", "env_seed", "state_index")
+
+
+@dataclass
+class GraphSet:
+    """Graphs ``0..G-1``; graph ``g`` has nodes ``node_ptr[g]:node_ptr[g+1]`` of ``x`` and edges
+    ``edge_ptr[g]:edge_ptr[g+1]`` of ``edge_index`` (node indices local to the graph)."""
+
+    x: torch.Tensor  # (total nodes, F) float32
+    edge_index: torch.Tensor  # (2, total edges) int64, local indices
+    node_ptr: torch.Tensor  # (G + 1,) int64
+    edge_ptr: torch.Tensor  # (G + 1,) int64
+    y: torch.Tensor  # (G,) float64, V_AP in cost units
+    env_seed: torch.Tensor  # (G,) int64
+    state_index: torch.Tensor  # (G,) int64, row in the environment's shard
+
+    def __len__(self) -> int:
+        return len(self.y)
+
+    def __getitem__(self, g: int) -> Data:
+        n0, n1 = int(self.node_ptr[g]), int(self.node_ptr[g + 1])
+        e0, e1 = int(self.edge_ptr[g]), int(self.edge_ptr[g + 1])
+        return Data(x=self.x[n0:n1], edge_index=self.edge_index[:, e0:e1], y=self.y[g : g + 1])
+
+    def to_dict(self) -> dict[str, torch.Tensor]:
+        return {k: getattr(self, k) for k in _FIELDS}
+
+    def epoch(self, order: torch.Tensor, batch_size: int) -> EpochLayout:
+        """All graphs in ``order``, laid out so that batch ``k`` is one contiguous slice."""
+        order = order.to(torch.int64)
+        n_nodes = (self.node_ptr[1:] - self.node_ptr[:-1])[order]
+        n_edges = (self.edge_ptr[1:] - self.edge_ptr[:-1])[order]
+        node_ids = _ranges(self.node_ptr[order], n_nodes)
+        edge_ids = _ranges(self.edge_ptr[order], n_edges)
+        node_cum = torch.cumsum(n_nodes, 0) - n_nodes  # start of each graph in the epoch
+        pos = torch.arange(len(order))
+        batch_start = (pos // batch_size) * batch_size
+        offset = node_cum - node_cum[batch_start]  # start of each graph within its batch
+        edges = self.edge_index[:, edge_ids] + torch.repeat_interleave(offset, n_edges)
+        batch = torch.repeat_interleave(pos % batch_size, n_nodes)
+        bounds = torch.arange(0, len(order) + batch_size, batch_size).clamp_(max=len(order))
+        cum_n = torch.cat([torch.zeros(1, dtype=torch.int64), torch.cumsum(n_nodes, 0)])
+        cum_e = torch.cat([torch.zeros(1, dtype=torch.int64), torch.cumsum(n_edges, 0)])
+        return EpochLayout(
+            x=self.x[node_ids],
+            edge_index=edges,
+            batch=batch,
+            y=self.y[order],
+            graph_bounds=bounds.tolist(),
+            node_bounds=cum_n[bounds].tolist(),
+            edge_bounds=cum_e[bounds].tolist(),
+        )
+
+
+@dataclass
+class EpochLayout:
+    """One epoch's graphs, concatenated in batch order (see :meth:`GraphSet.epoch`)."""
+
+    x: torch.Tensor
+    edge_index: torch.Tensor
+    batch: torch.Tensor
+    y: torch.Tensor
+    graph_bounds: list[int]
+    node_bounds: list[int]
+    edge_bounds: list[int]
+
+    def __len__(self) -> int:
+        return len(self.graph_bounds) - 1
+
+    def __getitem__(self, k: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Batch ``k`` as ``(x, edge_index, batch, y)``, views of the epoch's tensors."""
+        n0, n1 = self.node_bounds[k], self.node_bounds[k + 1]
+        e0, e1 = self.edge_bounds[k], self.edge_bounds[k + 1]
+        g0, g1 = self.graph_bounds[k], self.graph_bounds[k + 1]
+        return self.x[n0:n1], self.edge_index[:, e0:e1], self.batch[n0:n1], self.y[g0:g1]
+
+
+def _ranges(starts: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+    """Concatenation of ``arange(s, s + n)`` for each pair (vectorised)."""
+    total = int(lengths.sum())
+    if total == 0:
+        return torch.zeros(0, dtype=torch.int64)
+    seg_start = torch.cumsum(lengths, 0) - lengths
+    return torch.arange(total) - torch.repeat_interleave(seg_start - starts, lengths)
+
+
+def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
+    """Graphs of every labelled state (vectorised per environment)."""
+    xs, edges, n_nodes, n_edges, ys, seeds, rows = [], [], [], [], [], [], []
+    for el in labels:
+        blocks, robots = bw_graph.state_arrays(el.states)
+        g = bw_graph.state_graphs(el.env, None, robot, blocks=blocks, robots=robots)
+        n_states, n = g.x.shape[0], g.n_nodes
+        dyn = g.dynamic_edges
+        if (dyn < n).all():
+            static = np.broadcast_to(g.static_edges, (n_states, *g.static_edges.shape))
+            e = np.concatenate([static, dyn], axis=2)  # (B, 2, E)
+            edges.append(e.transpose(1, 0, 2).reshape(2, -1))
+            n_edges.append(np.full(n_states, e.shape[2]))
+        else:  # some held block: drop the padding state by state
+            per = [g.graph(b)[1] for b in range(n_states)]
+            edges.extend(per)
+            n_edges.append(np.array([p.shape[1] for p in per]))
+        xs.append(g.x.reshape(-1, g.x.shape[2]))
+        n_nodes.append(np.full(n_states, n))
+        ys.append(np.asarray(el.v_ap, dtype=np.float64))
+        seeds.append(np.full(n_states, el.env.seed))
+        rows.append(np.arange(n_states))
+    if not xs:
+        raise AntplanError("data set has no labelled states")
+
+    def ptr(counts: list[np.ndarray]) -> torch.Tensor:
+        c = np.concatenate(counts).astype(np.int64)
+        return torch.from_numpy(np.concatenate([[0], np.cumsum(c)]))
+
+    return GraphSet(
+        x=torch.from_numpy(np.concatenate(xs).astype(np.float32)),
+        edge_index=torch.from_numpy(np.concatenate(edges, axis=1).astype(np.int64)),
+        node_ptr=ptr(n_nodes),
+        edge_ptr=ptr(n_edges),
+        y=torch.from_numpy(np.concatenate(ys)),
+        env_seed=torch.from_numpy(np.concatenate(seeds).astype(np.int64)),
+        state_index=torch.from_numpy(np.concatenate(rows).astype(np.int64)),
+    )
+
+
+def fingerprint(shards: Sequence[Path], robot: bool) -> str:
+    """SHA-256 over the shards' names and bytes, the feature schema and the graph options."""
+    h = hashlib.sha256()
+    options = {"schema": bw_graph.FEATURE_SCHEMA_VERSION, "robot": bool(robot), "cache": CACHE_VERSION}
+    h.update(json.dumps(options, sort_keys=True).encode())
+    for p in shards:
+        h.update(p.name.encode() + b"\0")
+        h.update(hashlib.sha256(p.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def load_graphs(
+    folder: str | os.PathLike,
+    robot: bool = False,
+    cache_dir: str | os.PathLike | None = None,
+    use_cache: bool = True,
+) -> tuple[GraphSet, bool]:
+    """The data set's graphs, from the cache when its fingerprint matches.
+
+    Returns ``(graphs, built)``; ``built`` is True when the graphs were built (and cached) now.
+    """
+    shards = dataset_shards(folder)
+    fp = fingerprint(shards, robot)
+    cache = Path(cache_dir) if cache_dir is not None else Path(folder) / "cache"
+    path = cache / f"graphs-{fp[:20]}.pt"
+    if use_cache and path.is_file():
+        try:
+            data = torch.load(path, weights_only=True)
+            if data.get("fingerprint") == fp:
+                return GraphSet(**{k: data[k] for k in _FIELDS}), False
+        except Exception:  # unreadable cache: rebuild it
+            pass
+    graphs = build_graphs([read_shard(p) for p in shards], robot)
+    if use_cache:
+        with atomic_path(path) as tmp:
+            torch.save({"fingerprint": fp, **graphs.to_dict()}, tmp)
+    return graphs, True

@@ -1,0 +1,88 @@
+"""The learned anticipatory-cost estimator: ``Estimator.load(path)(env, states) -> V_hat_AP``.
+
+``est(env, states)`` returns float64 estimates of V_AP (paper Eq. 3) in cost units, one per
+state, computed in batches by :class:`~antplan.learning.fast.FastForward` (the trained PyG
+model's weights, a dense pass that reuses the environment's static graph structure). Results do
+not depend on how states are batched (up to float32 rounding). ``naive(env, states)`` is the
+obvious path, one PyG graph at a time, kept as the reference.
+"""
+
+from __future__ import annotations
+
+import os
+import weakref
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from antplan.domains.blockworld import graph as bw_graph
+from antplan.domains.blockworld.world import Env, State
+from antplan.learning.checkpoint import load_checkpoint
+from antplan.learning.fast import CHUNK, FastForward, StaticStructure
+from antplan.learning.model import AntModel
+
+
+class Estimator:
+    """A trained model plus its graph options and target scale; callable on (env, states)."""
+
+    def __init__(self, model: AntModel, target_scale: float = 1.0, robot: bool = False,
+                 threads: int | None = None):
+        self.model = model.eval()
+        self.target_scale = float(target_scale)
+        self.robot = bool(robot)
+        self.threads = threads
+        """torch intra-op threads for a call (None: leave torch's setting alone)."""
+        self._fast = FastForward(self.model)
+        self._static: weakref.WeakKeyDictionary[Env, StaticStructure] = weakref.WeakKeyDictionary()
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, threads: int | None = None) -> Estimator:
+        """Load a checkpoint written by ``antplan train`` (one-line AntplanError if unusable)."""
+        ck = load_checkpoint(path)
+        return cls(ck.model, ck.target_scale, ck.robot, threads)
+
+    def _structure(self, env: Env, graphs: bw_graph.StateGraphs) -> StaticStructure:
+        st = self._static.get(env)
+        if st is None:
+            st = StaticStructure.from_edges(graphs.n_nodes, graphs.static_edges)
+            self._static[env] = st
+        return st
+
+    def __call__(self, env: Env, states: Sequence[State], chunk: int = CHUNK) -> np.ndarray:
+        """Estimated V_AP of every state, float64 ``(len(states),)``, cost units."""
+        if len(states) == 0:
+            return np.zeros(0, dtype=np.float64)
+        graphs = bw_graph.state_graphs(env, states, self.robot)
+        with torch.inference_mode(), _threads(self.threads):
+            out = self._fast(self._structure(env, graphs), graphs.x, graphs.dynamic_edges, chunk)
+        return out.double().numpy() * self.target_scale
+
+    def naive(self, env: Env, states: Sequence[State]) -> np.ndarray:
+        """The same estimates through the PyG model, one graph per forward call (reference)."""
+        out = np.empty(len(states), dtype=np.float64)
+        batch = None
+        with torch.inference_mode(), _threads(self.threads):
+            for i, s in enumerate(states):
+                x, ei = bw_graph.state_graph(env, s, self.robot)
+                if batch is None or batch.shape[0] != x.shape[0]:
+                    batch = torch.zeros(x.shape[0], dtype=torch.int64)
+                y = self.model(torch.from_numpy(x), torch.from_numpy(ei), batch, 1)
+                out[i] = float(y) * self.target_scale
+        return out
+
+
+class _threads:
+    """Context manager: run with ``n`` torch threads, then restore (None: no change)."""
+
+    def __init__(self, n: int | None):
+        self.n, self.before = n, None
+
+    def __enter__(self) -> None:
+        if self.n is not None:
+            self.before = torch.get_num_threads()
+            torch.set_num_threads(self.n)
+
+    def __exit__(self, *exc) -> None:
+        if self.before is not None:
+            torch.set_num_threads(self.before)

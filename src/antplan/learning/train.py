@@ -1,0 +1,197 @@
+"""Training the anticipatory-cost GNN (paper section V-C): MAE loss, Adam, lr 0.01, batch 8, 10 epochs.
+
+The model predicts ``V_AP(s) / target_scale`` (``target_scale`` = the training mean of V_AP when
+``normalise_target``, else 1), which keeps the loss near 1 at the start whatever the cost units;
+every reported MAE is converted back to cost units. Training is deterministic for a seed: the
+data order comes from a seeded ``torch.Generator``, initialisation from ``torch.manual_seed``,
+and the computation runs on ``threads`` (default 1) intra-op threads.
+
+Outputs next to ``output`` (e.g. ``model.pt``): the checkpoint, ``model.config.json`` (this
+TrainConfig), ``model.curve.csv`` (per-epoch train/validation MAE), ``model.curve.png`` and
+``model.quality.json`` (the report of :func:`antplan.learning.metrics.quality_report`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from antplan.errors import AntplanError
+from antplan.io import atomic_path, write_json_atomic, write_text_atomic
+from antplan.learning.checkpoint import save_checkpoint
+from antplan.learning.dataset import GraphSet, load_graphs
+from antplan.learning.metrics import quality_report
+from antplan.learning.model import AntModel, ModelConfig
+
+
+@dataclass
+class TrainConfig:
+    """Everything that determines a training run (saved in the checkpoint and as JSON)."""
+
+    train: str
+    """Training data set folder (``manifest.json`` + ``shards/``)."""
+    output: str
+    """Checkpoint path; the CSV, PNG and JSON reports are written beside it."""
+    val: str | None = None
+    """Validation data set folder (held-out test environments); None = no validation."""
+    epochs: int = 10
+    """Passes over the training set (the paper: 10)."""
+    batch_size: int = 8
+    """Graphs per optimizer step (the paper: 8)."""
+    lr: float = 0.01
+    """Adam learning rate, fixed (the paper: 0.01)."""
+    hidden: int = 64
+    """Width of the SAGEConv layers (see docs/learning.md for 32 vs 64)."""
+    seed: int = 0
+    """Seed of the initial weights and of the data order."""
+    robot_node: bool = False
+    """Add a robot node to every graph (off in the paper)."""
+    normalise_target: bool = True
+    """Train on V_AP / (training mean of V_AP) instead of raw cost units."""
+    threads: int = 1
+    """torch intra-op threads while training (1: tiny batches gain nothing from more)."""
+    cache_dir: str | None = None
+    """Where graph caches go (default: ``<data>/cache``)."""
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "hidden", "threads"):
+            if getattr(self, name) < 1:
+                raise AntplanError(f"train config: {name} must be at least 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise AntplanError(f"train config: lr must be positive, got {self.lr}")
+
+    def sidecar(self, suffix: str) -> Path:
+        """``model.pt`` -> ``model<suffix>`` beside it."""
+        out = Path(self.output)
+        return out.with_name(out.stem + suffix)
+
+
+EVAL_BATCH = 2048
+
+
+@torch.inference_mode()
+def predict(model: AntModel, graphs: GraphSet, scale: float) -> np.ndarray:
+    """Model estimates (cost units) of every graph, in order, through the PyG model."""
+    model.eval()
+    layout = graphs.epoch(torch.arange(len(graphs)), EVAL_BATCH)
+    out = []
+    for k in range(len(layout)):
+        x, ei, batch, y = layout[k]
+        out.append(model(x, ei, batch, len(y)).double() * scale)
+    return torch.cat(out).numpy() if out else np.zeros(0)
+
+
+def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
+    """Run the training of ``config``; return the quality report (also written as JSON)."""
+    from tqdm import tqdm
+
+    threads_before = torch.get_num_threads()
+    torch.set_num_threads(config.threads)
+    try:
+        t0 = time.perf_counter()
+        train_set, built = load_graphs(config.train, config.robot_node, config.cache_dir)
+        log(
+            f"train: {len(train_set)} graphs from {config.train} "
+            f"({'built' if built else 'cached'}, {time.perf_counter() - t0:.1f} s)"
+        )
+        val_set = None
+        if config.val is not None:
+            t1 = time.perf_counter()
+            val_set, built = load_graphs(config.val, config.robot_node, config.cache_dir)
+            log(
+                f"val: {len(val_set)} graphs from {config.val} "
+                f"({'built' if built else 'cached'}, {time.perf_counter() - t1:.1f} s)"
+            )
+        train_mean = float(train_set.y.mean())
+        scale = train_mean if config.normalise_target and train_mean > 0 else 1.0
+        torch.manual_seed(config.seed)
+        gen = torch.Generator().manual_seed(config.seed)
+        model = AntModel(ModelConfig(in_features=train_set.x.shape[1], hidden=config.hidden))
+        opt = torch.optim.Adam(model.parameters(), lr=config.lr, fused=True)
+        base_train = float((train_set.y - train_mean).abs().mean())
+        log(f"mean predictor ({train_mean:.1f}): train MAE {base_train:.2f}")
+        rows = []
+        for epoch in range(1, config.epochs + 1):
+            te = time.perf_counter()
+            model.train()
+            layout = train_set.epoch(torch.randperm(len(train_set), generator=gen), config.batch_size)
+            y_scaled = (layout.y / scale).float()
+            abs_sum = torch.zeros((), dtype=torch.float64)
+            bar = tqdm(range(len(layout)), desc=f"epoch {epoch}/{config.epochs}", disable=None,
+                       leave=False, mininterval=1.0)
+            for k in bar:
+                x, ei, batch, _ = layout[k]
+                g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
+                pred = model(x, ei, batch, g1 - g0)
+                loss = (pred - y_scaled[g0:g1]).abs().mean()
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                abs_sum += loss.detach() * (g1 - g0)
+            train_mae = float(abs_sum) / len(train_set) * scale
+            row = {"epoch": epoch, "train_mae": train_mae, "val_mae": None,
+                   "seconds": time.perf_counter() - te}
+            msg = f"epoch {epoch}: train MAE {train_mae:.2f}"
+            if val_set is not None:
+                val_pred = predict(model, val_set, scale)
+                row["val_mae"] = float(np.abs(val_pred - val_set.y.numpy()).mean())
+                msg += f", val MAE {row['val_mae']:.2f}"
+            log(msg + f" ({row['seconds']:.1f} s)")
+            rows.append(row)
+        seconds = time.perf_counter() - t0
+        train_json = asdict(config)
+        save_checkpoint(config.output, model, target_scale=scale, robot=config.robot_node,
+                        train=train_json)
+        write_json_atomic(config.sidecar(".config.json"), train_json)
+        _write_curve(config, rows)
+        report = {"train_seconds": seconds, "train_states": len(train_set),
+                  "train_mean_v_ap": train_mean}
+        if val_set is not None:
+            val_pred = predict(model, val_set, scale)
+            report["val"] = quality_report(
+                val_pred, val_set.y.numpy(), val_set.env_seed.numpy(), train_mean
+            )
+        write_json_atomic(config.sidecar(".quality.json"), report)
+        log("quality: " + json.dumps(report, sort_keys=False))
+        return report
+    finally:
+        torch.set_num_threads(threads_before)
+
+
+def _write_curve(config: TrainConfig, rows: list[dict]) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=["epoch", "train_mae", "val_mae", "seconds"],
+                       lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
+                    for k, v in r.items()})
+    write_text_atomic(config.sidecar(".curve.csv"), buf.getvalue())
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=100)
+    epochs = [r["epoch"] for r in rows]
+    ax.plot(epochs, [r["train_mae"] for r in rows], "o-", label="train")
+    if any(r["val_mae"] is not None for r in rows):
+        ax.plot(epochs, [r["val_mae"] for r in rows], "s-", label="validation")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("MAE of V_AP (cost units)")
+    ax.set_title("learning curve")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    with atomic_path(config.sidecar(".curve.png")) as tmp:
+        fig.savefig(tmp, format="png", metadata={"Software": None})
+    plt.close(fig)

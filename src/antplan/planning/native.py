@@ -1,0 +1,269 @@
+"""The native exact planner: C++ A* over pick-and-place macro steps (``antplan._native``).
+
+:class:`NativePlanner` (registry name ``native``) solves the blockworld PDDL task optimally: the
+same costs as Fast Downward's ``astar(hmax())``, about four orders of magnitude faster (see
+docs/native-planner.md for the optimality argument and benchmarks/planner_speed.py). The batch
+functions are the inner loops of the anticipatory cost V_AP (paper Eq. 3):
+
+* :func:`cost_matrix` ``(env, states, goals, threads=1) -> (N, T) int64`` (-1 where unsolvable),
+* :func:`solve_many_tasks` ``(env, state, goals) -> (T,)``: the task costs of one state,
+* :func:`solve_many_states` ``(env, states, goal) -> (N,)``.
+
+They release the GIL and may split the work over ``threads`` C++ threads. ``states`` is a
+sequence of :class:`State` or, faster, an ``(N, n_blocks)`` integer array of block locations
+(``-1`` marks the held block) with ``robot=`` a place index or an ``(N,)`` array (default: the
+start place). The compiled environment and goals are cached in ``env._cache``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from antplan.domains.blockworld.world import Env, State
+from antplan.errors import AntplanError
+from antplan.planning.base import Goal, PlanResult, Status
+from antplan.planning.macro import expand_macros
+
+REBUILD_HINT = (
+    "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
+)
+
+try:
+    from antplan import _native
+except ImportError as _exc:  # pragma: no cover - exercised only without a build
+    _native = None
+    _IMPORT_ERROR = str(_exc)
+else:
+    _IMPORT_ERROR = ""
+    if not hasattr(_native, "Problem"):
+        _IMPORT_ERROR = "antplan._native is an old placeholder build without the planner"
+        _native = None
+
+_PROBLEM_KEY = "native.problem"
+_GOALS_KEY = "native.goals"
+_MAX_CACHED_GOALS = 20_000
+_MAX_COST = 1 << 40
+
+
+def native_module():
+    """The extension module, or :class:`AntplanError` saying how to rebuild it."""
+    if _native is None:
+        raise AntplanError(
+            f"the native planner extension antplan._native is not available ({_IMPORT_ERROR}); "
+            + REBUILD_HINT
+        )
+    return _native
+
+
+def compile_env(env: Env):
+    """The environment compiled for the C++ planner (validated; cached in ``env._cache``)."""
+    prob = env._cache.get(_PROBLEM_KEY)
+    if prob is not None:
+        return prob
+    mod = native_module()
+    n_places = env.n_locations + 1
+    cost = np.asarray(env.move_cost)
+    if cost.shape != (n_places, n_places):
+        raise AntplanError(
+            f"move_cost: expected a {n_places} x {n_places} matrix, got shape {cost.shape}"
+        )
+    if not (np.issubdtype(cost.dtype, np.integer) or np.issubdtype(cost.dtype, np.floating)):
+        raise AntplanError(f"move_cost: expected integers, got dtype {cost.dtype}")
+    if not np.isfinite(cost).all() or (cost < 0).any() or (cost > _MAX_COST).any():
+        raise AntplanError("move_cost: entries must be finite integers in [0, 2^40]")
+    if np.issubdtype(cost.dtype, np.floating) and (cost != np.round(cost)).any():
+        raise AntplanError("move_cost: entries must be integers")
+    pick_place = env.config.pick_place_cost
+    if not isinstance(pick_place, (int, np.integer)) or not 0 <= pick_place <= _MAX_COST:
+        raise AntplanError(f"pick_place_cost: expected an integer in [0, 2^40], got {pick_place!r}")
+    regions = np.array([loc.region for loc in env.locations], dtype=np.int32)
+    try:
+        prob = mod.Problem(
+            np.ascontiguousarray(cost, dtype=np.int64),
+            regions,
+            len(env.regions),
+            len(env.blocks),
+            int(pick_place),
+        )
+    except (ValueError, TypeError) as exc:
+        raise AntplanError(f"environment {env.seed}: {exc}") from None
+    env._cache[_PROBLEM_KEY] = prob
+    return prob
+
+
+def goal_arrays(env: Env, goal: Goal) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Per block its goal region and exact goal location (``-1`` = none), and hand-empty."""
+    env.check_goal(goal)
+    n = len(env.blocks)
+    region = np.full(n, -1, dtype=np.int32)
+    loc = np.full(n, -1, dtype=np.int32)
+    hand_empty = False
+    for atom in goal.atoms:
+        pred = atom[0].lower()
+        if pred == "hand-empty":
+            hand_empty = True
+        elif pred == "in-region":
+            region[env.block(atom[1])] = env.region(atom[2])
+        else:
+            loc[env.block(atom[1])] = env.location(atom[2])
+    return region, loc, hand_empty
+
+
+def compile_goal(env: Env, goal: Goal):
+    """The goal compiled for the C++ planner (checked with ``env.check_goal``; cached)."""
+    if not isinstance(goal, Goal):
+        raise AntplanError(f"goal: expected a Goal, got {type(goal).__name__}")
+    goals = env._cache.setdefault(_GOALS_KEY, {})
+    handle = goals.get(goal)
+    if handle is None:
+        prob = compile_env(env)
+        region, loc, hand_empty = goal_arrays(env, goal)
+        try:
+            handle = prob.goal(region, loc, hand_empty)
+        except ValueError as exc:
+            raise AntplanError(f"goal {goal}: {exc}") from None
+        if len(goals) >= _MAX_CACHED_GOALS:
+            goals.clear()
+        goals[goal] = handle
+    return handle
+
+
+def state_arrays(
+    env: Env, states: Sequence[State] | np.ndarray, robot: int | np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(blocks (N, n) int32, robot (N,) int32, held (N,) int32)`` for a batch of states."""
+    n = len(env.blocks)
+    if isinstance(states, np.ndarray):
+        if states.ndim != 2 or states.shape[1] != n:
+            raise AntplanError(f"states: expected an (N, {n}) array, got shape {states.shape}")
+        if not np.issubdtype(states.dtype, np.integer):
+            raise AntplanError(f"states: expected an integer array, got dtype {states.dtype}")
+        if states.size and (states.min() < -1 or states.max() >= env.n_locations):
+            raise AntplanError(f"states: locations must be in [-1, {env.n_locations})")
+        blocks = np.ascontiguousarray(states, dtype=np.int32)
+        rob = env.start_place if robot is None else robot
+        robots = np.broadcast_to(np.asarray(rob), (len(blocks),))
+        if not np.issubdtype(robots.dtype, np.integer):
+            raise AntplanError("robot: expected place indices")
+        if len(robots) and (robots.min() < 0 or robots.max() > env.n_locations):
+            raise AntplanError(f"robot: place indices must be in [0, {env.n_locations}]")
+        robots = np.ascontiguousarray(robots, dtype=np.int32)
+        is_held = blocks == -1
+        if (is_held.sum(axis=1) > 1).any():
+            raise AntplanError("states: at most one block per state can be held (-1)")
+        held = np.where(is_held.any(axis=1), is_held.argmax(axis=1), -1).astype(np.int32)
+        return blocks, robots, held
+    if robot is not None:
+        raise AntplanError("robot=: only with states given as an array")
+    states = list(states)
+    for s in states:
+        if not isinstance(s, State):
+            raise AntplanError(f"states: expected State objects, got {type(s).__name__}")
+        if len(s.blocks) != n:
+            raise AntplanError(f"state has {len(s.blocks)} blocks, environment has {n}")
+    blocks = np.array([s.blocks for s in states], dtype=np.int64).reshape(len(states), n)
+    if blocks.size and (blocks.min() < -1 or blocks.max() >= env.n_locations):
+        raise AntplanError(f"state: block locations must be in [-1, {env.n_locations})")
+    robots = np.array([s.robot for s in states], dtype=np.int64)
+    held = np.array([s.held for s in states], dtype=np.int64)
+    if len(states) and (robots.min() < 0 or robots.max() > env.n_locations):
+        raise AntplanError(f"state: robot place must be in [0, {env.n_locations}]")
+    if len(states) and (held.min() < -1 or held.max() >= n):
+        raise AntplanError("state: held block out of range")
+    return (
+        np.ascontiguousarray(blocks, dtype=np.int32),
+        robots.astype(np.int32),
+        held.astype(np.int32),
+    )
+
+
+def cost_matrix(
+    env: Env,
+    states: Sequence[State] | np.ndarray,
+    goals: Sequence[Goal],
+    threads: int = 1,
+    robot: int | np.ndarray | None = None,
+) -> np.ndarray:
+    """Optimal costs ``(len(states), len(goals))`` int64, -1 where unsolvable; GIL released."""
+    if not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 1024:
+        raise AntplanError(f"threads: expected an integer in [1, 1024], got {threads!r}")
+    prob = compile_env(env)
+    handles = [compile_goal(env, g) for g in goals]
+    blocks, robots, held = state_arrays(env, states, robot)
+    try:
+        out = prob.costs(blocks, robots, held, handles, int(threads))
+    except ValueError as exc:
+        raise AntplanError(str(exc)) from None
+    if (out == -2).any():
+        raise AntplanError(
+            f"native planner: search node limit ({_native.DEFAULT_MAX_NODES}) exceeded"
+        )
+    return out
+
+
+def solve_many_tasks(env: Env, state: State, goals: Sequence[Goal], threads: int = 1) -> np.ndarray:
+    """Optimal costs ``(len(goals),)`` from one state: its task costs (V_AP's inner loop)."""
+    return cost_matrix(env, [state], goals, threads)[0]
+
+
+def solve_many_states(
+    env: Env, states: Sequence[State] | np.ndarray, goal: Goal, threads: int = 1,
+    robot: int | np.ndarray | None = None,
+) -> np.ndarray:
+    """Optimal costs ``(len(states),)`` of one goal from many states."""
+    return cost_matrix(env, states, [goal], threads, robot)[:, 0]
+
+
+class NativePlanner:
+    """The C++ exact planner behind the :class:`~antplan.planning.base.Planner` protocol."""
+
+    name = "native"
+
+    def __init__(self, max_nodes: int | None = None):
+        mod = native_module()
+        self.max_nodes = int(mod.DEFAULT_MAX_NODES if max_nodes is None else max_nodes)
+        if self.max_nodes < 1:
+            raise AntplanError(f"native option 'max_nodes': expected >= 1, got {max_nodes!r}")
+
+    def __repr__(self) -> str:
+        return "NativePlanner()"
+
+    def _run(self, env: Env, state: State, goal: Goal, want_plan: bool):
+        prob = compile_env(env)
+        handle = compile_goal(env, goal)
+        if not isinstance(state, State):
+            raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+        try:
+            return prob.solve(state.blocks, state.robot, state.held, handle, want_plan, self.max_nodes)
+        except (ValueError, TypeError) as exc:
+            env.check_state(state)  # the friendlier message, with block names
+            raise AntplanError(f"state: {exc}") from None
+
+    def solve(self, env: Env, state: State, goal: Goal) -> PlanResult:
+        """Optimal plan from ``state`` to ``goal`` (SOLVED or UNSOLVABLE)."""
+        t0 = time.perf_counter()
+        cost, macros, expanded, generated = self._run(env, state, goal, True)
+        stats = {"expanded": expanded, "generated": generated}
+        if cost == -2:
+            stats["message"] = f"search node limit ({self.max_nodes}) exceeded"
+            return PlanResult(Status.OUT_OF_MEMORY, stats=stats)
+        if cost < 0:
+            return PlanResult(Status.UNSOLVABLE, stats=stats)
+        actions = expand_macros(env, state, macros)
+        stats["macros"] = len(macros)
+        stats["seconds"] = time.perf_counter() - t0
+        return PlanResult(Status.SOLVED, int(cost), actions, stats)
+
+    def cost(self, env: Env, state: State, goal: Goal) -> int:
+        """Optimal cost only (-1 if unsolvable): the fastest single call."""
+        cost = self._run(env, state, goal, False)[0]
+        if cost == -2:
+            raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
+        return int(cost)
+
+    cost_matrix = staticmethod(cost_matrix)
+    solve_many_tasks = staticmethod(solve_many_tasks)
+    solve_many_states = staticmethod(solve_many_states)

@@ -1,0 +1,114 @@
+"""The shard format: exact round trip, the contract's columns and metadata, deterministic bytes."""
+
+import json
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from antplan.anticipation import labels
+from antplan.domains.blockworld import generate
+from antplan.domains.blockworld.world import State
+from antplan.errors import AntplanError
+
+
+def _fake(env, n, seed=0):
+    """Random states and random (not planned) task costs: the format does not care."""
+    rng = np.random.default_rng(seed)
+    states = [env.random_state(rng, robot=int(rng.integers(env.n_locations + 1))) for _ in range(n)]
+    costs = rng.integers(200, 3000, size=(n, len(env.tasks)))
+    return states, costs
+
+
+def test_round_trip_and_v_ap_is_probability_weighted_mean(tmp_path, envs):
+    env = envs[3]
+    states, costs = _fake(env, 37)
+    path = tmp_path / "shards" / labels.shard_name(env.seed)
+    labels.write_shard(path, env, states, costs, {"states": 37})
+    got = labels.read_shard(path)
+    assert got.seed == env.seed and len(got) == 37
+    assert got.env.to_json() == env.to_json()
+    assert got.states == states
+    assert got.task_costs.dtype == np.int64 and np.array_equal(got.task_costs, costs)
+    # Eq. 3, written out independently of expected_cost: sum over tasks of P(tau) * cost.
+    for i in range(len(states)):
+        v = sum(p * int(costs[i, j]) for j, (_, p) in enumerate(env.tasks))
+        assert got.v_ap[i] == pytest.approx(v, rel=1e-12)
+    assert got.v_ap.dtype == np.float64
+
+
+def test_columns_types_and_metadata_follow_the_contract(tmp_path, env):
+    states, costs = _fake(env, 5)
+    path = tmp_path / "s.parquet"
+    labels.write_shard(path, env, states, costs, {"b": 2, "a": 1})
+    table = pq.read_table(path)
+    assert table.column_names == ["state", "blocks", "robot", "v_ap", "task_costs"]
+    assert table.schema.field("state").type == pa.int32()
+    assert table.schema.field("blocks").type == pa.list_(pa.int16())
+    assert table.schema.field("robot").type == pa.int16()
+    assert table.schema.field("v_ap").type == pa.float64()
+    assert table.schema.field("task_costs").type == pa.list_(pa.int64())
+    assert table.column("state").to_pylist() == list(range(5))
+    assert table.column("blocks").to_pylist()[2] == list(states[2].blocks)
+    meta = table.schema.metadata
+    assert json.loads(meta[b"antplan.env"]) == env.to_json()
+    assert int(meta[b"antplan.seed"]) == env.seed
+    assert labels.shard_metadata(path) == {"format": 1, "a": 1, "b": 2, "seed": env.seed}
+
+
+def test_same_inputs_same_bytes(tmp_path, env):
+    states, costs = _fake(env, 50)
+    labels.write_shard(tmp_path / "a.parquet", env, states, costs, {"x": 1})
+    labels.write_shard(tmp_path / "b.parquet", env, list(states), costs.copy(), {"x": 1})
+    assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.parquet", "b.parquet"]  # no temps
+
+
+def test_held_block_round_trips(tmp_path, env):
+    state = State((-1,) + env.initial_state.blocks[1:], env.initial_state.blocks[0], 0)
+    env.check_state(state)
+    labels.write_shard(tmp_path / "h.parquet", env, [state], np.ones((1, len(env.tasks))))
+    assert labels.read_shard(tmp_path / "h.parquet").states == [state]
+
+
+def test_load_dataset_sorted_by_seed_with_and_without_manifest(tmp_path):
+    folder = tmp_path / "ds"
+    seeds = [7, 2, 11]
+    for s in seeds:
+        env = generate(s)
+        states, costs = _fake(env, 4, seed=s)
+        labels.write_shard(labels.shard_path(folder, s), env, states, costs)
+    assert [d.seed for d in labels.load_dataset(folder)] == [2, 7, 11]
+    # With a manifest only its shards are read (an extra shard in the folder is ignored).
+    manifest = {
+        "schema": labels.MANIFEST_SCHEMA,
+        "shards": [{"seed": s, "file": f"shards/{labels.shard_name(s)}"} for s in (11, 2)],
+    }
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    assert [d.seed for d in labels.load_dataset(folder)] == [2, 11]
+    manifest["shards"].append({"seed": 5, "file": "shards/env-000005.parquet"})
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AntplanError, match="env-000005.parquet, which does not exist"):
+        labels.load_dataset(folder)
+
+
+def test_bad_inputs_name_the_file(tmp_path, env):
+    states, costs = _fake(env, 3)
+    with pytest.raises(AntplanError, match=r"shape \(3, 2\)"):
+        labels.write_shard(tmp_path / "x.parquet", env, states, costs[:, :2])
+    with pytest.raises(AntplanError, match="unsolvable"):
+        labels.write_shard(tmp_path / "x.parquet", env, states, -np.ones_like(costs))
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(AntplanError, match="no such shard"):
+        labels.read_shard(tmp_path / "missing.parquet")
+    (tmp_path / "junk.parquet").write_bytes(b"not parquet at all")
+    with pytest.raises(AntplanError, match="junk.parquet: not a readable Parquet shard"):
+        labels.read_shard(tmp_path / "junk.parquet")
+    pq.write_table(pa.table({"a": [1]}), tmp_path / "other.parquet")
+    with pytest.raises(AntplanError, match="other.parquet: not an antplan shard"):
+        labels.read_shard(tmp_path / "other.parquet")
+    with pytest.raises(AntplanError, match="not an antplan shard"):
+        labels.shard_metadata(tmp_path / "other.parquet")
+    with pytest.raises(AntplanError, match="no such data set folder"):
+        labels.load_dataset(tmp_path / "nowhere")

@@ -1,0 +1,360 @@
+"""antplan datagen: labels, determinism, kill -9 and resume, Dask, and bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from antplan.anticipation import labels
+from antplan.cli import main
+from antplan.domains.blockworld import generate
+from antplan.errors import AntplanError
+from antplan.experiments import datagen as dg
+from antplan.planning import get_planner
+
+
+def _fast_planner():
+    for name, module in (
+        ("native", "antplan.planning.native"),
+        ("python", "antplan.planning.macro"),
+    ):
+        try:
+            __import__(module)
+            return name
+        except ImportError:
+            pass
+    return None
+
+
+FAST = _fast_planner()
+needs_planner = pytest.mark.skipif(FAST is None, reason="neither native nor python planner")
+
+
+def files(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (hidden ones too) by relative path."""
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+def datagen(out, envs="0:4", states=10, *extra):
+    return main(
+        [
+            "datagen",
+            "--envs",
+            envs,
+            "--states",
+            str(states),
+            "-o",
+            str(out),
+            "--planner",
+            FAST,
+            "--workers",
+            "1",
+            *extra,
+        ]
+    )
+
+
+def one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    errors = [line for line in err if line.startswith("antplan: error:")]
+    assert len(errors) == 1, err
+    return errors[0]
+
+
+# -- pure functions ---------------------------------------------------------------------------
+def test_parse_range():
+    assert dg.parse_range("0:250") == range(0, 250)
+    assert dg.parse_range(" 10000 : 10150 ") == range(10000, 10150)
+    for bad, why in [
+        ("5:2", "greater"),
+        ("3:3", "greater"),
+        ("a:b", "integers"),
+        ("-1:4", "non-negative"),
+        ("7", "integers"),
+        ("", "integers"),
+    ]:
+        with pytest.raises(AntplanError, match=why):
+            dg.parse_range(bad)
+
+
+def test_split_warnings_name_the_other_split():
+    assert dg.split_warnings(range(0, 250), "data/train") == []
+    assert dg.split_warnings(range(10000, 10150), "data/test") == []
+    assert dg.split_warnings(range(20000, 20032), "runs/eval") == []
+    (w,) = dg.split_warnings(range(9990, 10010), "data/train")
+    assert "test split" in w
+    (w,) = dg.split_warnings(range(10000, 10150), "data/train")
+    assert "test split" in w and "0-9999" in w
+    (w,) = dg.split_warnings(range(19990, 20010), "somewhere")  # intended: split of first seed
+    assert "evaluation split" in w
+    assert len(dg.split_warnings(range(5, 25000), "x")) == 2
+
+
+def test_sample_states_are_injective_seeded_per_state_and_robot_at_a_block(envs):
+    for env in envs[:5]:
+        states = dg.sample_states(env, 30)
+        assert states == dg.sample_states(env, 30)
+        assert dg.sample_states(env, 7) == states[:7]  # state i depends on (seed, i) only
+        assert len(set(states)) > 25
+        for s in states:
+            env.check_state(s)
+            assert s.held == -1 and s.robot in s.blocks
+    assert dg.sample_states(envs[0], 5) != dg.sample_states(envs[1], 5)
+
+
+# -- the command --------------------------------------------------------------------------------
+@needs_planner
+def test_small_run_labels_manifest_and_planner_cross_check(tmp_path, capsys):
+    out = tmp_path / "train"
+    assert datagen(out) == 0
+    summary = capsys.readouterr().out.strip().splitlines()[-1]
+    assert "4 environments" in summary and "plans/s" in summary
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["config"]["envs"] == [0, 4] and manifest["config"]["states"] == 10
+    assert manifest["config"]["planner"] == FAST and manifest["config"]["split"] == "train"
+    assert [s["seed"] for s in manifest["shards"]] == [0, 1, 2, 3]
+    data = labels.load_dataset(out)
+    assert manifest["plans"] == sum(d.task_costs.size for d in data)
+    python = get_planner("python") if FAST == "python" or _has_python() else None
+    for d in data:
+        assert d.env.to_json() == generate(d.seed).to_json()
+        assert d.states == dg.sample_states(d.env, 10)
+        p = np.array([prob for _, prob in d.env.tasks])
+        assert np.allclose(d.v_ap, (d.task_costs * p).sum(axis=1), rtol=1e-12)
+        if python is not None:
+            for i in (0, 9):
+                for j, (task, _) in enumerate(d.env.tasks):
+                    assert python.solve(d.env, d.states[i], task.goal()).cost == d.task_costs[i, j]
+
+
+def _has_python():
+    try:
+        import antplan.planning.macro  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@needs_planner
+def test_deterministic_across_runs_and_worker_counts_and_resume(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert datagen(a) == 0
+    assert (
+        main(
+            [
+                "datagen",
+                "--envs",
+                "0:4",
+                "--states",
+                "10",
+                "-o",
+                str(b),
+                "--planner",
+                FAST,
+                "--workers",
+                "2",
+            ]
+        )
+        == 0
+    )
+    assert files(a) == files(b)
+    # Resume: a lost shard and a stale temp file of a killed run; the re-run repairs both.
+    reference = files(a)
+    (a / "shards" / "env-000002.parquet").unlink()
+    (a / "manifest.json").unlink()
+    (a / "shards" / ".env-000001.parquet.x1y2.tmp").write_bytes(b"half")
+    capsys.readouterr()
+    assert datagen(a) == 0
+    assert "3 shards already done, 1 to make" in capsys.readouterr().err
+    assert files(a) == reference
+
+
+def _live_group_members(pgid: int) -> list[int]:
+    """Processes of process group ``pgid`` that are still running (zombies excluded)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+@needs_planner
+def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
+    """A real SIGKILL of the running command; pool workers notice and exit; the re-run gives
+    the same bytes as a clean run."""
+    envs, states = "0:30", (100 if FAST == "native" else 10)
+    clean, killed = tmp_path / "clean", tmp_path / "killed"
+    cmd = [sys.executable, "-m", "antplan.cli", "datagen", "--envs", envs, "--states",
+           str(states), "--planner", FAST, "--workers", "2", "-o"]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [*cmd, str(killed)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((killed / "shards").glob("env-*.parquet"))) < 3:
+            assert proc.poll() is None, "datagen ended before it could be killed"
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 10
+        while _live_group_members(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _live_group_members(proc.pid) == [], "worker processes outlived the kill"
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    done = len(list((killed / "shards").glob("env-*.parquet")))
+    assert proc.returncode == -signal.SIGKILL
+    assert not (killed / "manifest.json").exists() and 3 <= done < 30, done
+    subprocess.run([*cmd, str(killed)], check=True, capture_output=True, env=env)
+    subprocess.run([*cmd, str(clean)], check=True, capture_output=True, env=env)
+    assert files(killed) == files(clean)
+    assert len(files(clean)) == 31
+
+
+@needs_planner
+def test_dask_path_equals_local_run(tmp_path):
+    from dask.distributed import LocalCluster
+
+    local, remote = tmp_path / "local", tmp_path / "dask"
+    assert datagen(local, "10000:10003", 8) == 0
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        assert (
+            main(
+                [
+                    "datagen",
+                    "--envs",
+                    "10000:10003",
+                    "--states",
+                    "8",
+                    "-o",
+                    str(remote),
+                    "--planner",
+                    FAST,
+                    "--scheduler",
+                    cluster.scheduler_address,
+                ]
+            )
+            == 0
+        )
+    assert files(local) == files(remote)
+    assert json.loads((remote / "manifest.json").read_text())["config"]["split"] == "test"
+
+
+@needs_planner
+def test_fast_downward_gives_the_same_shard_bytes(tmp_path):
+    config = tmp_path / "world.json"
+    config.write_text(json.dumps({"tasks": [3, 3]}))
+    a, b = tmp_path / "fast", tmp_path / "fd"
+    assert datagen(a, "5:6", 2, "--config", str(config)) == 0
+    assert (
+        main(
+            [
+                "datagen",
+                "--envs",
+                "5:6",
+                "--states",
+                "2",
+                "-o",
+                str(b),
+                "--planner",
+                "fd",
+                "--workers",
+                "1",
+                "--config",
+                str(config),
+            ]
+        )
+        == 0
+    )
+    shard = "shards/env-000005.parquet"
+    assert files(a)[shard] == files(b)[shard]
+    assert labels.read_shard(b / shard).task_costs.shape == (2, 3)
+
+
+# -- bad input: one line, nothing lost -----------------------------------------------------------
+@pytest.mark.parametrize("bad", ["5:2", "a:b", "-3:4", "1:1"])
+def test_bad_ranges(tmp_path, capsys, bad):
+    out = tmp_path / "out"
+    assert main(["datagen", f"--envs={bad}", "-o", str(out)]) == 2
+    assert f"--envs '{bad}'" in one_line_error(capsys)
+    assert not out.exists()
+
+
+def test_unwritable_output_folder(tmp_path, capsys):
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("keep me")
+    argv = ["datagen", "--envs", "0:2", "--states", "3", "--planner", "fd"]
+    assert main([*argv, "-o", str(blocker / "sub")]) == 2
+    assert "cannot write here" in one_line_error(capsys)
+    assert blocker.read_text() == "keep me"
+
+
+def test_bad_config_and_states(tmp_path, capsys):
+    config = tmp_path / "c.json"
+    config.write_text(json.dumps({"sizee": 3}))
+    assert (
+        main(["datagen", "--envs", "0:2", "-o", str(tmp_path / "o"), "--config", str(config)]) == 2
+    )
+    assert "unknown field 'sizee'" in one_line_error(capsys)
+    assert main(["datagen", "--envs", "0:2", "-o", str(tmp_path / "o"), "--states", "0"]) == 2
+    assert "--states 0" in one_line_error(capsys)
+
+
+@needs_planner
+def test_foreign_shard_refused_unless_force(tmp_path, capsys):
+    out, clean = tmp_path / "out", tmp_path / "clean"
+    assert datagen(out, "0:3", 6) == 0
+    before = files(out)
+    capsys.readouterr()
+    # Another configuration (more states per environment).
+    assert datagen(out, "0:3", 7) == 2
+    line = one_line_error(capsys)
+    assert "env-000000.parquet" in line and "states is 6, this run needs 7" in line
+    assert files(out) == before
+    # Another version: the metadata of one shard says so.
+    shard = out / "shards" / "env-000001.parquet"
+    d = labels.read_shard(shard)
+    meta = {**labels.shard_metadata(shard), "antplan": "0.0.1"}
+    del meta["seed"], meta["format"]
+    labels.write_shard(shard, d.env, d.states, d.task_costs, meta)
+    edited = files(out)
+    assert datagen(out, "0:3", 6) == 2
+    line = one_line_error(capsys)
+    assert "env-000001.parquet" in line and "antplan is '0.0.1'" in line
+    assert files(out) == edited
+    # Not a shard at all in a shard's place.
+    (out / "shards" / "env-000000.parquet").write_bytes(b"something else")
+    edited = files(out)
+    assert datagen(out, "0:3", 6) == 2
+    line = one_line_error(capsys)
+    assert "env-000000.parquet: not a readable Parquet shard" in line and "--force" in line
+    assert files(out) == edited
+    # --force replaces them: the result equals a clean run.
+    assert datagen(out, "0:3", 6, "--force") == 0
+    assert files(out) == before
+    assert datagen(out, "0:3", 7, "--force") == 0
+    assert datagen(clean, "0:3", 7) == 0
+    assert files(out) == files(clean)

@@ -1,0 +1,93 @@
+"""The evaluation harness: paired sequences, rows, resumability, foreign configs, the report."""
+
+import numpy as np
+import pytest
+
+from antplan.anticipation.planners import Myopic
+from antplan.commands.evaluate import run_experiment
+from antplan.domains.blockworld import generate
+from antplan.errors import AntplanError
+from antplan.experiments import evaluate as ev
+from antplan.experiments.report import write_report
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("results")
+    cfg = ev.ExperimentConfig(
+        envs=(20000, 20002),
+        sequences=2,
+        length=3,
+        planners=("myopic", "oracle-ap", "oracle-prep"),
+        oracle_envs=1,
+        prep_iterations=10,
+        backend="native",
+    )
+    run_experiment(cfg, folder, workers=1)
+    return cfg, folder
+
+
+def test_rows_are_paired_and_complete(results):
+    cfg, folder = results
+    rows = ev.load_rows(folder)
+    n = len(rows["cost"])
+    # env 20000 runs all three planners, env 20001 (beyond --oracle-envs 1) only myopic
+    assert n == 2 * 3 * 3 + 2 * 3
+    assert set(rows["planner"][rows["env"] == 20001]) == {"myopic"}
+    tasks = {}
+    for e, s, i, _p, t in zip(
+        rows["env"], rows["sequence"], rows["index"], rows["planner"], rows["task"], strict=True
+    ):
+        tasks.setdefault((e, s, i), set()).add(t)
+    assert all(len(v) == 1 for v in tasks.values())  # every planner saw the same task
+    prep = rows["prep_cost"][(rows["planner"] == "oracle-prep")]
+    assert prep[0] > 0 and (rows["prep_cost"][rows["planner"] != "oracle-prep"] == 0).all()
+
+
+def test_myopic_rows_equal_an_independent_replay(results):
+    cfg, folder = results
+    rows = ev.load_rows(folder)
+    from antplan.planning import get_planner
+
+    myopic = Myopic(get_planner("native"))
+    for seed in (20000, 20001):
+        env = generate(seed)
+        for s in range(cfg.sequences):
+            start, tasks = ev.sequence_setup(cfg, env, s)
+            assert start.robot == env.start_place
+            state, costs = start, []
+            for task in tasks:
+                d = myopic(env, state, task)
+                costs.append(d.cost)
+                state = d.end_state
+            m = (rows["env"] == seed) & (rows["sequence"] == s) & (rows["planner"] == "myopic")
+            got = rows["cost"][m][np.argsort(rows["index"][m])]
+            assert list(got) == costs
+
+
+def test_rerun_skips_finished_shards_and_refuses_other_configs(results):
+    cfg, folder = results
+    shard = ev.shard_path(folder, 20000)
+    before = shard.stat().st_mtime_ns
+    assert ev.prepare_folder(folder, cfg) == []
+    run_experiment(cfg, folder, workers=1)
+    assert shard.stat().st_mtime_ns == before
+    other = ev.ExperimentConfig(**{**cfg.to_json(), "sequences": 3})
+    with pytest.raises(AntplanError, match="another configuration"):
+        ev.prepare_folder(folder, other)
+
+
+def test_config_validation():
+    with pytest.raises(AntplanError, match="need --model"):
+        ev.ExperimentConfig(planners=("myopic", "ap"))
+    with pytest.raises(AntplanError, match="--planners"):
+        ev.ExperimentConfig(planners=("myopic", "bogus"))
+
+
+def test_report_from_results(results, tmp_path):
+    _, folder = results
+    summary = write_report(folder, tmp_path)
+    for name in ("table.md", "table.csv", "cost_by_index.png", "example.png", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    planners = [e["planner"] for e in summary["table"]]
+    assert planners == ["myopic", "oracle-ap", "oracle-prep"]

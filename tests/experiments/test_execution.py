@@ -1,0 +1,32 @@
+"""run_shards: every item once, results as they complete, failures re-raised; serial and pool.
+
+Worker functions must be importable in spawned processes, so a standard-library one is used
+(test modules are imported by path and cannot be unpickled there)."""
+
+from math import isqrt
+
+import pytest
+
+from antplan.errors import AntplanError
+from antplan.experiments.execution import run_shards
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_item_once(workers):
+    seen = []
+    items = [x * x for x in range(12)]
+    out = list(run_shards(isqrt, items, workers=workers, progress=seen.append))
+    assert sorted(out) == list(range(12))
+    assert seen == out
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_failure_is_reraised(workers):
+    with pytest.raises(ValueError, match="nonnegative"):
+        list(run_shards(isqrt, [1, -1, 4, 9, 16, 25], workers=workers))
+
+
+def test_bad_workers():
+    with pytest.raises(AntplanError, match="--workers"):
+        list(run_shards(isqrt, [1], workers=0))
+    assert list(run_shards(isqrt, [], workers=2)) == []

@@ -1,0 +1,114 @@
+"""Training (paper V-C defaults) on tiny data: the loss drops below the mean predictor's, the
+outputs exist, the run is deterministic, checkpoints round-trip, and a corrupted or
+schema-mismatched checkpoint gives a one-line error."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from antplan.cli import main
+from antplan.errors import AntplanError
+from antplan.learning import checkpoint
+from antplan.learning.dataset import load_graphs
+from antplan.learning.estimator import Estimator
+from antplan.learning.train import TrainConfig, predict, train
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_data, tmp_path_factory):
+    train_dir, val_dir = tiny_data
+    out = tmp_path_factory.mktemp("run") / "model.pt"
+    cfg = TrainConfig(train=str(train_dir), val=str(val_dir), output=str(out), epochs=4,
+                      hidden=16, lr=0.01, seed=3)
+    report = train(cfg, log=lambda m: None)
+    return cfg, report
+
+
+def test_training_beats_the_mean_predictor(trained, tiny_data):
+    cfg, report = trained
+    rows = list(csv.DictReader(open(cfg.sidecar(".curve.csv"))))
+    assert [int(r["epoch"]) for r in rows] == [1, 2, 3, 4]
+    gs, built = load_graphs(cfg.train)
+    assert not built  # cached by the training run
+    y = gs.y.numpy()
+    base = np.abs(y - y.mean()).mean()
+    est = Estimator.load(cfg.output)
+    pred = predict(est.model, gs, est.target_scale)
+    assert np.abs(pred - y).mean() < base  # training loss below the mean predictor's
+    assert float(rows[-1]["train_mae"]) < base
+    val = report["val"]
+    assert val["model"]["mae"] > 0 and val["mean_predictor"]["spearman_within_env"] is None
+    assert -1 <= val["model"]["spearman_within_env"] <= 1
+    assert json.loads(cfg.sidecar(".quality.json").read_text()) == json.loads(json.dumps(report))
+    assert json.loads(cfg.sidecar(".config.json").read_text())["hidden"] == 16
+    assert cfg.sidecar(".curve.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_checkpoint_round_trip(trained, tiny_data):
+    cfg, _ = trained
+    _, val_dir = tiny_data
+    gs, _ = load_graphs(val_dir)
+    est = Estimator.load(cfg.output)
+    data = torch.load(cfg.output, weights_only=True)
+    assert data["train"]["seed"] == 3 and data["model"]["hidden"] == 16
+    from antplan.anticipation.labels import load_dataset
+
+    labels = load_dataset(val_dir)
+    fast = np.concatenate([est(el.env, el.states) for el in labels])
+    ref = predict(est.model, gs, est.target_scale)
+    assert np.abs(fast - ref).max() <= 1e-4 * np.abs(ref).max()
+    est2 = Estimator.load(cfg.output)
+    assert np.array_equal(est2(labels[0].env, labels[0].states), fast[: len(labels[0])])
+
+
+def test_same_seed_same_weights(tiny_data, tmp_path):
+    train_dir, _ = tiny_data
+    sd = []
+    for name in ("a", "b"):
+        cfg = TrainConfig(train=str(train_dir), output=str(tmp_path / name / "m.pt"), epochs=1,
+                          hidden=8, seed=5)
+        train(cfg, log=lambda m: None)
+        sd.append(torch.load(cfg.output, weights_only=True)["state_dict"])
+    assert all(torch.equal(sd[0][k], sd[1][k]) for k in sd[0])
+
+
+def test_corrupted_checkpoint_is_a_one_line_error(tmp_path, trained):
+    cfg, _ = trained
+    bad = tmp_path / "bad.pt"
+    raw = open(cfg.output, "rb").read()
+    bad.write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(AntplanError) as e:
+        Estimator.load(bad)
+    assert "\n" not in str(e.value) and "bad.pt" in str(e.value)
+    with pytest.raises(AntplanError, match="no such checkpoint"):
+        Estimator.load(tmp_path / "missing.pt")
+
+
+def test_schema_mismatch_is_a_one_line_error(tmp_path, trained, monkeypatch):
+    cfg, _ = trained
+    data = torch.load(cfg.output, weights_only=True)
+    data["feature_schema_version"] = 999
+    path = tmp_path / "old.pt"
+    torch.save(data, path)
+    with pytest.raises(AntplanError) as e:
+        Estimator.load(path)
+    msg = str(e.value)
+    assert "\n" not in msg and "schema 999" in msg and "retrain" in msg
+    # and the other way round: this antplan moved on
+    monkeypatch.setattr(checkpoint, "FEATURE_SCHEMA_VERSION", 2)
+    with pytest.raises(AntplanError, match="schema"):
+        Estimator.load(cfg.output)
+
+
+def test_cli_train_and_bad_input(tiny_data, tmp_path, capsys):
+    train_dir, val_dir = tiny_data
+    out = tmp_path / "cli" / "model.pt"
+    assert main(["train", str(train_dir), "--val", str(val_dir), "-o", str(out), "--epochs", "1",
+                 "--hidden", "8"]) == 0
+    assert out.is_file() and (tmp_path / "cli" / "model.quality.json").is_file()
+    assert main(["train", str(tmp_path / "nope"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("antplan: error:") and "nope" in err
