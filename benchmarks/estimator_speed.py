@@ -2,8 +2,9 @@
 
 Prints one JSON line with ``fast_states_per_s`` (``Estimator.__call__``: graph building from
 State objects included), ``naive_states_per_s`` (one PyG graph per forward call, the reference),
-``pyg_batch_states_per_s`` (PyG ``Batch.from_data_list`` over the same states, graph building
-included), their ratios and the largest difference between the fast and the PyG estimates.
+``pyg_batch_states_per_s`` (the vectorised graph builder, one ``Data`` per state, PyG's
+``Batch.from_data_list`` and one forward call), their ratios and the largest difference
+between the fast and the PyG estimates.
 Target: fast >= 50,000 states/s on 2 cores (floor 20,000).
 
     python benchmarks/estimator_speed.py [--model model.pt] [--states 20000] [--threads 2]
@@ -36,7 +37,7 @@ def main() -> None:
     from torch_geometric.data import Batch, Data
 
     from antplan.domains.blockworld import generate
-    from antplan.domains.blockworld.graph import state_graph
+    from antplan.domains.blockworld.graph import state_graphs
     from antplan.learning.estimator import Estimator
     from antplan.learning.model import AntModel, ModelConfig
 
@@ -69,9 +70,10 @@ def main() -> None:
     pyg = {}
     with torch.inference_mode():
         for e in envs:
+            g = state_graphs(e, states[e.seed][:n_pyg], est.robot)  # vectorised, as fast
             data = []
-            for s in states[e.seed][:n_pyg]:
-                x, ei = state_graph(e, s, est.robot)
+            for i in range(n_pyg):
+                x, ei = g.graph(i)
                 data.append(Data(x=torch.from_numpy(x), edge_index=torch.from_numpy(ei)))
             b = Batch.from_data_list(data)
             pyg[e.seed] = est.model(b.x, b.edge_index, b.batch, b.num_graphs).double().numpy()

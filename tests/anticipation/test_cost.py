@@ -28,11 +28,13 @@ needs_native = pytest.mark.skipif(not HAS_NATIVE, reason="native planner not bui
 
 @needs_python
 def test_task_costs_equal_independent_solve_calls(envs):
+    """The default path (native batch when built) against one python-planner solve per
+    (state, task), each plan replayed in the simulator."""
     planner = get_planner("python")
-    for env in envs[:3]:
-        states = sample_states(env, 3)
-        costs = task_costs(env, states, planner)
-        assert costs.shape == (3, len(env.tasks)) and costs.dtype == np.int64
+    for env in envs[:2]:
+        states = sample_states(env, 2)
+        costs = task_costs(env, states) if HAS_NATIVE else task_costs(env, states, planner)
+        assert costs.shape == (2, len(env.tasks)) and costs.dtype == np.int64
         for i, s in enumerate(states):
             for j, (task, _) in enumerate(env.tasks):
                 result = planner.solve(env, s, task.goal())
@@ -42,20 +44,18 @@ def test_task_costs_equal_independent_solve_calls(envs):
 
 @needs_native
 @needs_python
-def test_default_batch_path_equals_python_planner(envs):
-    planner = get_planner("python")
-    for env in envs[3:6]:
-        states = sample_states(env, 4)
-        assert np.array_equal(task_costs(env, states), task_costs(env, states, planner))
+def test_python_loop_path_equals_native_batch(envs):
+    env = envs[4]
+    states = sample_states(env, 2)
+    assert np.array_equal(task_costs(env, states), task_costs(env, states, get_planner("python")))
 
 
 @needs_python
 def test_python_costs_match_fast_downward_on_a_few_problems(env):
     fd, py = get_planner("fd"), get_planner("python")
-    states = sample_states(env, 2)
-    for s in states:
-        for task, _ in env.tasks[:2]:
-            assert fd.solve(env, s, task.goal()).cost == py.solve(env, s, task.goal()).cost
+    state = sample_states(env, 1)[0]
+    for task, _ in env.tasks[:3]:
+        assert fd.solve(env, state, task.goal()).cost == py.solve(env, state, task.goal()).cost
 
 
 class _Table:

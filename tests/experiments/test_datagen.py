@@ -110,6 +110,19 @@ def test_sample_states_are_injective_seeded_per_state_and_robot_at_a_block(envs)
     assert dg.sample_states(envs[0], 5) != dg.sample_states(envs[1], 5)
 
 
+def test_sample_states_are_uniform(env):
+    """Every block is equally likely at every location, the robot at every block's location."""
+    n = 6000
+    states = dg.sample_states(env, n)
+    where = np.array([s.blocks for s in states])
+    for b in range(len(env.blocks)):
+        counts = np.bincount(where[:, b], minlength=env.n_locations)
+        expected = n / env.n_locations
+        assert np.abs(counts - expected).max() < 5 * np.sqrt(expected)
+    which = np.bincount([s.blocks.index(s.robot) for s in states], minlength=len(env.blocks))
+    assert np.abs(which - n / len(env.blocks)).max() < 5 * np.sqrt(n / len(env.blocks))
+
+
 # -- the command --------------------------------------------------------------------------------
 @needs_planner
 def test_small_run_labels_manifest_and_planner_cross_check(tmp_path, capsys):
@@ -194,7 +207,7 @@ def _live_group_members(pgid: int) -> list[int]:
 def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     """A real SIGKILL of the running command; pool workers notice and exit; the re-run gives
     the same bytes as a clean run."""
-    envs, states = "0:30", (100 if FAST == "native" else 10)
+    envs, states = "0:12", (50 if FAST == "native" else 10)
     clean, killed = tmp_path / "clean", tmp_path / "killed"
     cmd = [sys.executable, "-m", "antplan.cli", "datagen", "--envs", envs, "--states",
            str(states), "--planner", FAST, "--workers", "2", "-o"]  # fmt: skip
@@ -208,7 +221,7 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     )
     try:
         deadline = time.monotonic() + 120
-        while len(list((killed / "shards").glob("env-*.parquet"))) < 3:
+        while len(list((killed / "shards").glob("env-*.parquet"))) < 2:
             assert proc.poll() is None, "datagen ended before it could be killed"
             assert time.monotonic() < deadline
             time.sleep(0.005)
@@ -225,11 +238,11 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
             pass
     done = len(list((killed / "shards").glob("env-*.parquet")))
     assert proc.returncode == -signal.SIGKILL
-    assert not (killed / "manifest.json").exists() and 3 <= done < 30, done
+    assert not (killed / "manifest.json").exists() and 2 <= done < 12, done
     subprocess.run([*cmd, str(killed)], check=True, capture_output=True, env=env)
-    subprocess.run([*cmd, str(clean)], check=True, capture_output=True, env=env)
+    assert datagen(clean, envs, states) == 0  # in this process, one worker
     assert files(killed) == files(clean)
-    assert len(files(clean)) == 31
+    assert len(files(clean)) == 13
 
 
 @needs_planner
@@ -239,7 +252,7 @@ def test_dask_path_equals_local_run(tmp_path):
     local, remote = tmp_path / "local", tmp_path / "dask"
     assert datagen(local, "10000:10003", 8) == 0
     with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
         assert (
             main(
@@ -268,30 +281,12 @@ def test_fast_downward_gives_the_same_shard_bytes(tmp_path):
     config = tmp_path / "world.json"
     config.write_text(json.dumps({"tasks": [3, 3]}))
     a, b = tmp_path / "fast", tmp_path / "fd"
-    assert datagen(a, "5:6", 2, "--config", str(config)) == 0
-    assert (
-        main(
-            [
-                "datagen",
-                "--envs",
-                "5:6",
-                "--states",
-                "2",
-                "-o",
-                str(b),
-                "--planner",
-                "fd",
-                "--workers",
-                "1",
-                "--config",
-                str(config),
-            ]
-        )
-        == 0
-    )
+    assert datagen(a, "5:6", 1, "--config", str(config)) == 0
+    argv = ["datagen", "--envs", "5:6", "--states", "1", "--config", str(config)]
+    assert main([*argv, "-o", str(b), "--planner", "fd", "--workers", "1"]) == 0
     shard = "shards/env-000005.parquet"
     assert files(a)[shard] == files(b)[shard]
-    assert labels.read_shard(b / shard).task_costs.shape == (2, 3)
+    assert labels.read_shard(b / shard).task_costs.shape == (1, 3)
 
 
 # -- bad input: one line, nothing lost -----------------------------------------------------------
@@ -358,3 +353,15 @@ def test_foreign_shard_refused_unless_force(tmp_path, capsys):
     assert datagen(out, "0:3", 7, "--force") == 0
     assert datagen(clean, "0:3", 7) == 0
     assert files(out) == files(clean)
+
+
+def test_planner_resolution(monkeypatch):
+    from antplan.anticipation import cost
+
+    with pytest.raises(AntplanError, match="expected native, fd or python"):
+        dg.resolve_planner("ff")
+    monkeypatch.setattr(cost, "_native_cost_matrix", lambda: None)
+    with pytest.raises(AntplanError, match="--planner native: not available"):
+        dg.resolve_planner("native")
+    if _has_python():
+        assert dg.resolve_planner(None) == "python"

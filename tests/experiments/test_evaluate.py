@@ -91,3 +91,16 @@ def test_report_from_results(results, tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     planners = [e["planner"] for e in summary["table"]]
     assert planners == ["myopic", "oracle-ap", "oracle-prep"]
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    from antplan.cli import main
+
+    assert main(["evaluate", "--envs", "9:3", "-o", str(tmp_path / "r")]) == 2
+    assert main(["evaluate", "--envs", "20000:20001", "--planners", "myopic,nope",
+                 "-o", str(tmp_path / "r")]) == 2
+    assert main(["evaluate", "--envs", "20000:20001", "--planners", "myopic,ap",
+                 "-o", str(tmp_path / "r")]) == 2
+    assert main(["report", str(tmp_path / "missing"), "-o", str(tmp_path / "rep")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 4 and all(line.startswith("antplan: error: ") for line in err)

@@ -76,3 +76,24 @@ def test_corrupted_cache_is_rebuilt(tmp_path):
     gs, built = load_graphs(data)
     assert built and len(gs) == 5
     assert dataset.CACHE_VERSION >= 1
+
+
+def test_held_block_states_drop_the_padding():
+    import numpy as np
+
+    from antplan.anticipation.labels import EnvLabels
+    from antplan.domains.blockworld import State, generate
+    from antplan.learning.dataset import build_graphs
+
+    env = generate(8)
+    states = sample(env, 3, 8)
+    b = list(states[1].blocks)
+    b[0], where = -1, b[0]
+    states[1] = State(tuple(b), where, 0)
+    el = EnvLabels(env, states, np.array([1.0, 2.0, 3.0]), np.zeros((3, len(env.tasks))))
+    gs = build_graphs([el])
+    for i, s in enumerate(states):
+        x, ei = bw_graph.state_graph(env, s)
+        assert torch.equal(gs[i].x, torch.from_numpy(x))
+        assert sorted(map(tuple, gs[i].edge_index.T.tolist())) == sorted(map(tuple, ei.T.tolist()))
+    assert gs[1].edge_index.shape[1] == gs[0].edge_index.shape[1] - 2

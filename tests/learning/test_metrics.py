@@ -20,5 +20,7 @@ def test_quality_report_has_the_baseline():
     truth = np.array([100.0, 200, 300, 400])
     rep = quality_report(truth + 10, truth, np.zeros(4), train_mean=250.0)
     assert rep["model"]["mae"] == 10 and rep["model"]["relative_mae"] == 10 / 250
-    assert rep["mean_predictor"]["mae"] == 100 and rep["mean_predictor"]["spearman_within_env"] is None
+    assert (
+        rep["mean_predictor"]["mae"] == 100 and rep["mean_predictor"]["spearman_within_env"] is None
+    )
     assert rep["model"]["spearman_within_env"] == 1.0

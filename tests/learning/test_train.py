@@ -21,8 +21,15 @@ from antplan.learning.train import TrainConfig, predict, train
 def trained(tiny_data, tmp_path_factory):
     train_dir, val_dir = tiny_data
     out = tmp_path_factory.mktemp("run") / "model.pt"
-    cfg = TrainConfig(train=str(train_dir), val=str(val_dir), output=str(out), epochs=4,
-                      hidden=16, lr=0.01, seed=3)
+    cfg = TrainConfig(
+        train=str(train_dir),
+        val=str(val_dir),
+        output=str(out),
+        epochs=4,
+        hidden=16,
+        lr=0.01,
+        seed=3,
+    )
     report = train(cfg, log=lambda m: None)
     return cfg, report
 
@@ -68,8 +75,9 @@ def test_same_seed_same_weights(tiny_data, tmp_path):
     train_dir, _ = tiny_data
     sd = []
     for name in ("a", "b"):
-        cfg = TrainConfig(train=str(train_dir), output=str(tmp_path / name / "m.pt"), epochs=1,
-                          hidden=8, seed=5)
+        cfg = TrainConfig(
+            train=str(train_dir), output=str(tmp_path / name / "m.pt"), epochs=1, hidden=8, seed=5
+        )
         train(cfg, log=lambda m: None)
         sd.append(torch.load(cfg.output, weights_only=True)["state_dict"])
     assert all(torch.equal(sd[0][k], sd[1][k]) for k in sd[0])
@@ -106,8 +114,23 @@ def test_schema_mismatch_is_a_one_line_error(tmp_path, trained, monkeypatch):
 def test_cli_train_and_bad_input(tiny_data, tmp_path, capsys):
     train_dir, val_dir = tiny_data
     out = tmp_path / "cli" / "model.pt"
-    assert main(["train", str(train_dir), "--val", str(val_dir), "-o", str(out), "--epochs", "1",
-                 "--hidden", "8"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                str(train_dir),
+                "--val",
+                str(val_dir),
+                "-o",
+                str(out),
+                "--epochs",
+                "1",
+                "--hidden",
+                "8",
+            ]
+        )
+        == 0
+    )
     assert out.is_file() and (tmp_path / "cli" / "model.quality.json").is_file()
     assert main(["train", str(tmp_path / "nope"), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]

@@ -10,8 +10,8 @@ from __future__ import annotations
 import dataclasses
 import subprocess
 import sys
-import textwrap
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -66,7 +66,10 @@ def make_problem(env, rng, kind: str, max_exact: int = 4) -> tuple[State, Goal]:
         chosen = rng.choice(n, size=k, replace=False)
         locs = rng.choice(n_loc, size=k, replace=False)
         goal = env.state_goal(
-            {env.blocks[int(b)].name: env.place_names[int(loc)] for b, loc in zip(chosen, locs, strict=True)}
+            {
+                env.blocks[int(b)].name: env.place_names[int(loc)]
+                for b, loc in zip(chosen, locs, strict=True)
+            }
         )
     else:  # "near": a full goal state a few macro steps away
         target = state
@@ -130,8 +133,12 @@ def test_native_matches_python_reference():
 def test_batch_api_matches_single_calls():
     env = generate(3)
     rng = np.random.default_rng(5)
-    states = [env.random_state(rng, robot=int(rng.integers(env.n_locations + 1))) for _ in range(12)]
-    states.append(State(tuple(-1 if i == 0 else loc for i, loc in enumerate(states[0].blocks)), 2, 0))
+    states = [
+        env.random_state(rng, robot=int(rng.integers(env.n_locations + 1))) for _ in range(12)
+    ]
+    states.append(
+        State(tuple(-1 if i == 0 else loc for i, loc in enumerate(states[0].blocks)), 2, 0)
+    )
     goals = [t.goal() for t, _ in env.tasks] + [env.state_goal(states[1])]
     native = NativePlanner()
     single = np.array([[native.solve(env, s, g).cost for g in goals] for s in states])
@@ -156,7 +163,9 @@ def test_trivial_and_held_cases():
     r = native.solve(env, s, already)
     assert r.status is Status.SOLVED and r.cost == 0 and r.actions == ()
     held = State(tuple(-1 if i == 0 else loc for i, loc in enumerate(s.blocks)), s.robot, 0)
-    other = Goal((("in-region", env.blocks[1].name, env.regions[env.locations[s.blocks[1]].region].name),))
+    other = Goal(
+        (("in-region", env.blocks[1].name, env.regions[env.locations[s.blocks[1]].region].name),)
+    )
     assert native.solve(env, held, other).cost == 0  # goal holds while holding A
     r = native.solve(env, held, Goal(other.atoms + (("hand-empty",),)))
     assert r.cost > 0 and r.actions[-1][0] == "place"
@@ -169,7 +178,9 @@ def test_unsolvable_when_no_location_is_free():
     extra = tuple(Block(f"Z{i}", "white") for i in range(n_loc - len(env.blocks)))
     full = dataclasses.replace(env, blocks=env.blocks + extra, _cache={})
     state = State(tuple(range(n_loc)), full.start_place)
-    goal = full.state_goal({full.blocks[0].name: full.place_names[1], full.blocks[1].name: full.place_names[0]})
+    goal = full.state_goal(
+        {full.blocks[0].name: full.place_names[1], full.blocks[1].name: full.place_names[0]}
+    )
     assert NativePlanner().solve(full, state, goal).status is Status.UNSOLVABLE
     assert MacroPlanner().solve(full, state, goal).status is Status.UNSOLVABLE
     assert cost_matrix(full, [state], [goal])[0, 0] == -1
@@ -180,14 +191,25 @@ def test_bad_input_raises(env):
     s = env.initial_state
     goal = env.tasks[0][0].goal()
     dup = State((s.blocks[1],) + s.blocks[1:], s.robot)
-    for bad_state in (dup, State(s.blocks[:-1], s.robot), State(s.blocks, 99), State(s.blocks, s.robot, 0)):
+    for bad_state in (
+        dup,
+        State(s.blocks[:-1], s.robot),
+        State(s.blocks, 99),
+        State(s.blocks, s.robot, 0),
+    ):
         with pytest.raises(AntplanError):
             native.solve(env, bad_state, goal)
         with pytest.raises(AntplanError):
             cost_matrix(env, [bad_state], [goal])
     red = env.regions[0]
-    too_many = Goal(tuple(("in-region", b.name, red.name) for b in env.blocks[: len(red.locations) + 1]))
-    for bad_goal in (Goal((("at", "A", "nowhere"),)), Goal((("in-region", "A", "mauve"),)), too_many):
+    too_many = Goal(
+        tuple(("in-region", b.name, red.name) for b in env.blocks[: len(red.locations) + 1])
+    )
+    for bad_goal in (
+        Goal((("at", "A", "nowhere"),)),
+        Goal((("in-region", "A", "mauve"),)),
+        too_many,
+    ):
         with pytest.raises(AntplanError):
             native.solve(env, s, bad_goal)
     with pytest.raises(AntplanError):
@@ -196,104 +218,14 @@ def test_bad_input_raises(env):
         cost_matrix(env, [s], [goal], threads=0)
 
 
-FUZZ = textwrap.dedent(
-    """
-    import numpy as np
-    from antplan import _native as N
-    from antplan.domains.blockworld import State, generate
-    from antplan.errors import AntplanError
-    from antplan.planning.base import Goal
-    from antplan.planning.native import NativePlanner, cost_matrix
-
-    rng = np.random.default_rng(int(__import__("sys").argv[1]))
-    OK = (ValueError, TypeError, OverflowError, AntplanError, IndexError)
-    raised = solved = 0
-
-    def attempt(f):
-        global raised, solved
-        try:
-            f()
-            solved += 1
-        except OK:
-            raised += 1
-
-    def metric(n):
-        pts = rng.uniform(0, 100, size=(n, 2))
-        d = np.rint(np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
-        for k in range(n):
-            d = np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :])
-        return d
-
-    def junk_int():
-        return int(rng.choice([-(2**40), -5, -2, -1, 0, 1, 3, 62, 63, 64, 65, 2**31, 2**62]))
-
-    for it in range(400):
-        P = int(rng.integers(2, 9))
-        d = metric(P)
-        reg = rng.integers(0, 2, size=P - 1).astype(np.int32)
-        nb = int(rng.integers(0, P))
-        mode = int(rng.integers(8))
-        if mode == 0:
-            d[rng.integers(P), rng.integers(P)] = junk_int()
-        elif mode == 1:
-            d = d[:, :-1].copy()
-        elif mode == 2:
-            reg[rng.integers(P - 1)] = junk_int()
-        elif mode == 3:
-            nb = junk_int()
-        elif mode == 4:
-            d = d.astype(np.float64); d[0, 1] = np.nan
-        elif mode == 5:
-            reg = reg[:-1].copy()
-        attempt(lambda: N.Problem(d, reg, int(rng.integers(-1, 4)) or 2, nb, junk_int()))
-        try:
-            prob = N.Problem(metric(P), np.zeros(P - 1, np.int32), 1, nb if 0 <= nb < P else 0, 100)
-        except OK:
-            continue
-        n = prob.n_blocks
-        gr = rng.integers(-2, 3, size=max(0, n + int(rng.integers(-1, 2))) if rng.random() < 0.3 else n)
-        gl = rng.integers(-2, P + 1, size=len(gr))
-        attempt(lambda: prob.goal(gr.astype(np.int32), gl.astype(np.int32), bool(rng.integers(2))))
-        try:
-            goal = prob.goal(np.full(n, -1, np.int32), np.full(n, -1, np.int32), True)
-        except OK:
-            continue
-        blocks = [int(x) for x in rng.integers(-3, P + 2, size=max(0, n + int(rng.integers(-1, 2))))]
-        attempt(lambda: prob.solve(blocks, junk_int() if rng.random() < 0.5 else 0, junk_int(), goal))
-        attempt(lambda: prob.solve(blocks, 0, -1, goal, True, int(rng.integers(-2, 3))))
-        arr = np.array(blocks + [0] * 3, dtype=np.int32)[: n].reshape(1, -1)
-        attempt(lambda: prob.costs(arr, np.zeros(1, np.int32), np.full(1, -1, np.int32), [goal, None][: int(rng.integers(1, 3))], int(rng.integers(-1, 3))))
-        attempt(lambda: prob.costs(arr.astype(np.int64), np.zeros(1, np.int32), np.full(1, -1, np.int32), [goal]))
-
-    env = generate(0)
-    native = NativePlanner()
-    other = N.Problem(metric(3), np.zeros(2, np.int32), 1, 1, 100)
-    foreign = other.goal(np.full(1, -1, np.int32), np.full(1, 0, np.int32), False)
-    attempt(lambda: env._cache["native.problem"].solve(list(env.initial_state.blocks), 0, -1, foreign))
-    for it in range(300):
-        n = len(env.blocks)
-        blocks = tuple(int(x) for x in rng.integers(-2, env.n_locations + 2, size=n + int(rng.integers(-1, 2))))
-        held = int(rng.integers(-2, n + 1))
-        state = State(blocks, junk_int() if rng.random() < 0.3 else env.start_place, held)
-        names = [b.name for b in env.blocks] + ["Q"]
-        places = list(env.place_names) + ["nowhere"]
-        atoms = tuple(
-            ("at", str(rng.choice(names)), str(rng.choice(places))) if rng.random() < 0.5
-            else ("in-region", str(rng.choice(names)), str(rng.choice([r.name for r in env.regions] + ["mauve"])))
-            for _ in range(int(rng.integers(1, 5)))
-        )
-        attempt(lambda: native.solve(env, state, Goal(atoms)))
-        attempt(lambda: cost_matrix(env, rng.integers(-3, 20, size=(2, max(0, n + int(rng.integers(-1, 2))))), [Goal(atoms)], robot=junk_int()))
-    print("ok", raised, solved)
-    """
-)
+FUZZ = Path(__file__).with_name("native_fuzz.py")
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_fuzz_binding_never_crashes(seed):
     """Random malformed input: always a Python exception, never a crash (run in a subprocess)."""
     proc = subprocess.run(
-        [sys.executable, "-c", FUZZ, str(seed)], capture_output=True, text=True, timeout=300
+        [sys.executable, str(FUZZ), str(seed)], capture_output=True, text=True, timeout=300
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     ok, raised, solved = proc.stdout.split()

@@ -18,7 +18,7 @@ correlation of estimate and true V_AP, each beside the baseline that predicts th
 EPILOG = """\
 examples:
   antplan train data/train --val data/test -o model.pt
-  antplan train data/train --val data/test -o runs/h32/model.pt --hidden 32 --seed 1
+  antplan train data/train --val data/test -o runs/h64/model.pt --hidden 64 --seed 1
   antplan train data/train -o model.pt --epochs 2 --robot-node"""
 
 
@@ -33,20 +33,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=HelpFormatter,
     )
     p.add_argument("data", metavar="DATA", help="training data set folder")
-    p.add_argument("--val", metavar="DATA", default=None,
-                   help="validation data set folder (held-out test environments)")
+    p.add_argument(
+        "--val",
+        metavar="DATA",
+        default=None,
+        help="validation data set folder (held-out test environments)",
+    )
     p.add_argument("-o", "--output", required=True, metavar="MODEL.pt", help="checkpoint path")
     p.add_argument("--epochs", type=int, default=10, help="epochs (default: 10)")
     p.add_argument("--batch-size", type=int, default=8, help="graphs per step (default: 8)")
     p.add_argument("--lr", type=float, default=0.01, help="Adam learning rate (default: 0.01)")
-    p.add_argument("--hidden", type=int, default=64, help="SAGEConv width (default: 64)")
-    p.add_argument("--seed", type=int, default=0, help="seed of weights and data order (default: 0)")
+    p.add_argument("--hidden", type=int, default=32, help="SAGEConv width (default: 32)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of weights and data order (default: 0)"
+    )
     p.add_argument("--robot-node", action="store_true", help="add a robot node to each graph")
-    p.add_argument("--raw-target", action="store_true",
-                   help="train on raw cost units instead of V_AP / training mean")
+    p.add_argument(
+        "--raw-target",
+        action="store_true",
+        help="train on raw cost units instead of V_AP / training mean",
+    )
     p.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
-    p.add_argument("--cache-dir", default=None, metavar="DIR",
-                   help="graph cache folder (default: DATA/cache)")
+    p.add_argument(
+        "--cache-dir", default=None, metavar="DIR", help="graph cache folder (default: DATA/cache)"
+    )
     p.set_defaults(func=run)
 
 

@@ -105,15 +105,22 @@ def sample_states(env: Env, n: int) -> list[State]:
     blocks, the hand empty and the robot at the location of a uniformly random block.
 
     After any task the robot stands where it placed the last block, so states the anticipatory
-    cost is evaluated at (end states of tasks) look like this. State ``i`` uses its own random
-    stream seeded from ``(env.seed, i)``: the states do not depend on N, order or worker.
+    cost is evaluated at (end states of tasks) look like this. State ``i`` is row ``i`` of an
+    (N, L + 1) uniform matrix from a stream seeded by ``env.seed`` alone: the rank order of its
+    first L entries is a uniform permutation of the locations (the first B hold the blocks),
+    the last entry picks the robot's block. So state ``i`` depends on ``(env.seed, i)`` only,
+    not on N, the order of the work or the worker.
     """
-    states = []
-    for i in range(n):
-        rng = np.random.default_rng(np.random.SeedSequence([int(env.seed), i, _STATE_TAG]))
-        s = env.random_state(rng)
-        states.append(State(s.blocks, s.blocks[int(rng.integers(len(s.blocks)))], -1))
-    return states
+    n_loc, n_blocks = env.n_locations, len(env.blocks)
+    rng = np.random.default_rng(np.random.SeedSequence([int(env.seed), _STATE_TAG]))
+    u = rng.random((n, n_loc + 1))
+    blocks = np.argsort(u[:, :n_loc], axis=1, kind="stable")[:, :n_blocks]
+    robot = blocks[
+        np.arange(n), np.minimum((u[:, n_loc] * n_blocks).astype(np.int64), n_blocks - 1)
+    ]
+    return [
+        State(tuple(row), r, -1) for row, r in zip(blocks.tolist(), robot.tolist(), strict=True)
+    ]
 
 
 @dataclass(frozen=True)

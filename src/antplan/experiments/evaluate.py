@@ -181,7 +181,8 @@ def load_estimator(path: str | None):
     if path not in _ESTIMATORS:
         from antplan.learning.estimator import Estimator
 
-        _ESTIMATORS[path] = Estimator.load(path)
+        # one torch thread: A.P. batches are small, and workers already use every core
+        _ESTIMATORS[path] = Estimator.load(path, threads=1)
     return _ESTIMATORS[path]
 
 

@@ -18,8 +18,11 @@ from antplan.errors import AntplanError
 
 
 def default_workers() -> int:
-    """The number of local worker processes when none is given: the number of cores."""
-    return os.cpu_count() or 1
+    """The number of local worker processes when none is given: the cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def run_shards(

@@ -158,7 +158,7 @@ def summarise(rows: dict[str, np.ndarray]) -> dict[str, Any]:
                     improvement_pct=point,
                     improvement_lo=lo,
                     improvement_hi=hi,
-                    myopic_avg_cost_same_sequences=float(
+                    myopic_same_sequences=float(
                         base.sum() / sum(len(costs["myopic"][k]) for k in keys)
                     ),
                 )
@@ -193,9 +193,9 @@ def _fmt(x, digits: int = 1) -> str:
 def table_markdown(summary: dict[str, Any]) -> str:
     lines = [
         "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
-        "95% CI (paired bootstrap) | Paper avg cost | Paper improvement | Prep cost / seq | "
+        "95% CI (paired bootstrap) | Myopic on the same sequences | Paper avg cost | Paper improvement | Prep cost / seq | "
         "Candidates / task | Not myopic's choice | Time / task |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for e in summary["table"]:
         imp = "" if e["improvement_pct"] is None else f"{e['improvement_pct']:.1f} %"
@@ -207,7 +207,8 @@ def table_markdown(summary: dict[str, Any]) -> str:
         paper_imp = "" if e["paper_improvement_pct"] is None else f"{e['paper_improvement_pct']} %"
         lines.append(
             f"| {e['label']} | {e['environments']} | {e['sequences']} | {_fmt(e['avg_cost'])} | "
-            f"± {_fmt(e['ci95'])} | {imp} | {ci} | {_fmt(e['paper_avg_cost'])} | {paper_imp} | "
+            f"± {_fmt(e['ci95'])} | {imp} | {ci} | {_fmt(e.get('myopic_same_sequences'))} | "
+            f"{_fmt(e['paper_avg_cost'])} | {paper_imp} | "
             f"{_fmt(e['prep_cost_per_sequence'])} | {_fmt(e['candidates_per_task'])} | "
             f"{_fmt(100 * (e['deviated_fraction'] or 0))} % | "
             f"{e['seconds_per_task'] * 1e3:.1f} ms |"
@@ -260,30 +261,48 @@ def table_csv(summary: dict[str, Any]) -> str:
 
 
 # -- figures ----------------------------------------------------------------------------------
-def cost_by_index_png(rows: dict[str, np.ndarray], path: str | Path) -> None:
-    """Mean cost at each task index per planner with 95 % bands (the paper's Fig. 5)."""
-    from matplotlib.figure import Figure
-
-    costs = sequence_costs(rows)
-    fig = Figure(figsize=(6.4, 4.2))
-    ax = fig.add_subplot()
-    for p in [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER)):
+def _draw_lines(ax, costs, planners, title: str) -> None:
+    for p in planners:
         m = np.array(list(costs[p].values()), dtype=np.float64)  # (sequences, length)
         x = np.arange(1, m.shape[1] + 1)
         mean = m.mean(axis=0)
         half = 1.96 * m.std(axis=0, ddof=1) / np.sqrt(len(m)) if len(m) > 1 else 0 * mean
-        n_env = len({k[0] for k in costs[p]})
         style = "--" if p.startswith("oracle") else "-"
-        (line,) = ax.plot(
-            x, mean, style, marker="o", ms=3, label=f"{LABELS.get(p, p)} ({n_env} envs)"
-        )
+        (line,) = ax.plot(x, mean, style, marker="o", ms=3, label=LABELS.get(p, p))
         ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.15, lw=0)
+        ax.set_xticks(x)
     ax.set_xlabel("task index in the sequence")
     ax.set_ylabel("average cost of the task")
-    ax.set_xticks(np.arange(1, m.shape[1] + 1))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    ax.set_title("Cost per task along the sequence (95 % bands over sequences)", fontsize=9)
+    ax.set_title(title, fontsize=9)
+
+
+def cost_by_index_png(rows: dict[str, np.ndarray], path: str | Path) -> None:
+    """Mean cost at each task index per planner with 95 % bands (the paper's Fig. 5).
+
+    If the oracles ran on a subset of the environments, a second panel shows every planner on
+    that subset only, so that the oracle lines are compared on the same sequences.
+    """
+    from matplotlib.figure import Figure
+
+    costs = sequence_costs(rows)
+    planners = [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER))
+    all_keys = set().union(*(set(v) for v in costs.values()))
+    full = [p for p in planners if set(costs[p]) == all_keys]
+    partial = [p for p in planners if p not in full]
+    n_env = len({k[0] for k in all_keys})
+    panels = 2 if partial else 1
+    fig = Figure(figsize=(6.4 * panels, 4.2))
+    ax = fig.add_subplot(1, panels, 1)
+    _draw_lines(ax, costs, full, f"{n_env} environments, {len(all_keys)} sequences (95 % bands)")
+    if partial:
+        keys = set.intersection(*(set(costs[p]) for p in partial))
+        sub = {p: {k: v for k, v in costs[p].items() if k in keys} for p in planners}
+        ax2 = fig.add_subplot(1, 2, 2, sharey=ax)
+        n_sub = len({k[0] for k in keys})
+        _draw_lines(ax2, sub, planners,
+                    f"the {n_sub} environments the oracles ran on, {len(keys)} sequences")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=150, bbox_inches="tight")
 

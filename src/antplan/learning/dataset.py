@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -161,7 +162,11 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
 def fingerprint(shards: Sequence[Path], robot: bool) -> str:
     """SHA-256 over the shards' names and bytes, the feature schema and the graph options."""
     h = hashlib.sha256()
-    options = {"schema": bw_graph.FEATURE_SCHEMA_VERSION, "robot": bool(robot), "cache": CACHE_VERSION}
+    options = {
+        "schema": bw_graph.FEATURE_SCHEMA_VERSION,
+        "robot": bool(robot),
+        "cache": CACHE_VERSION,
+    }
     h.update(json.dumps(options, sort_keys=True).encode())
     for p in shards:
         h.update(p.name.encode() + b"\0")
@@ -192,6 +197,9 @@ def load_graphs(
             pass
     graphs = build_graphs([read_shard(p) for p in shards], robot)
     if use_cache:
-        with atomic_path(path) as tmp:
-            torch.save({"fingerprint": fp, **graphs.to_dict()}, tmp)
+        try:
+            with atomic_path(path) as tmp:
+                torch.save({"fingerprint": fp, **graphs.to_dict()}, tmp)
+        except (AntplanError, OSError) as exc:  # e.g. a read-only data set: go on uncached
+            print(f"antplan: warning: graph cache not written ({exc})", file=sys.stderr)
     return graphs, True

@@ -26,8 +26,13 @@ from antplan.learning.model import AntModel
 class Estimator:
     """A trained model plus its graph options and target scale; callable on (env, states)."""
 
-    def __init__(self, model: AntModel, target_scale: float = 1.0, robot: bool = False,
-                 threads: int | None = None):
+    def __init__(
+        self,
+        model: AntModel,
+        target_scale: float = 1.0,
+        robot: bool = False,
+        threads: int | None = None,
+    ):
         self.model = model.eval()
         self.target_scale = float(target_scale)
         self.robot = bool(robot)

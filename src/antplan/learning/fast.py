@@ -96,7 +96,7 @@ class FastForward:
         dynamic_edges: np.ndarray,
         chunk: int = CHUNK,
     ) -> torch.Tensor:
-        """Model outputs ``(B,)`` for node features ``x (B, N, F)`` and ``dynamic_edges (B, 2, Ed)``.
+        """Model outputs ``(B,)`` for node features ``x (B, N, F)`` and edges ``(B, 2, Ed)``.
 
         States are processed ``chunk`` at a time so that the working set stays in cache.
         """
@@ -119,9 +119,7 @@ class FastForward:
         def neighbour_sum(t: torch.Tensor) -> torch.Tensor:  # t (P, B, C) -> sums (P, B, C)
             c = t.shape[2]
             rows = t.reshape(p, n_states * c)
-            agg = torch.zeros_like(rows).index_add_(
-                0, static.dst, rows.index_select(0, static.src)
-            )
+            agg = torch.zeros_like(rows).index_add_(0, static.dst, rows.index_select(0, static.src))
             agg, flat = agg.view(p * n_states, c), t.reshape(p * n_states, c)
             for kk in range(nbr.shape[0]):
                 agg += flat.index_select(0, nbr[kk])

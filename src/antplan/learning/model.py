@@ -1,4 +1,4 @@
-"""The anticipatory-cost GNN of the paper (section V-C): 3 x (SAGEConv + LeakyReLU), mean pool, linear.
+"""The anticipatory-cost GNN (paper V-C): 3 x (SAGEConv + LeakyReLU), mean pool, linear head.
 
 Each layer is PyTorch Geometric's ``SAGEConv`` with mean aggregation (GraphSAGE, Hamilton et
 al. 2017). For node ``i`` with in-neighbours ``N(i)`` (sources ``j`` of edges ``j -> i``) and
@@ -11,7 +11,8 @@ with ``W_1`` = ``lin_r.weight`` (the root weight, no bias), ``W_2`` = ``lin_l.we
 is read out as ``V_hat(s) = w . (1/|V|) sum_i x_i''' + c`` (global mean pool, linear head) and
 trained to estimate V_AP(s) (paper Eq. 3), possibly divided by a target scale (see train.py).
 
-Default hidden size 64: see docs/learning.md for the 32 vs 64 measurement.
+Default hidden size 32: as accurate as 64 on the test environments and 1.6x faster at
+inference (docs/learning.md has the measurement).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ class ModelConfig:
 
     in_features: int = 11
     """Node feature width (the domain's feature schema)."""
-    hidden: int = 64
+    hidden: int = 32
     """Width of every SAGEConv layer."""
     layers: int = 3
     """Number of SAGEConv layers (the paper: 3)."""

@@ -1,4 +1,4 @@
-"""Training the anticipatory-cost GNN (paper section V-C): MAE loss, Adam, lr 0.01, batch 8, 10 epochs.
+"""Training the anticipatory-cost GNN (paper V-C): MAE loss, Adam, lr 0.01, batch 8, 10 epochs.
 
 The model predicts ``V_AP(s) / target_scale`` (``target_scale`` = the training mean of V_AP when
 ``normalise_target``, else 1), which keeps the loss near 1 at the start whatever the cost units;
@@ -48,7 +48,7 @@ class TrainConfig:
     """Graphs per optimizer step (the paper: 8)."""
     lr: float = 0.01
     """Adam learning rate, fixed (the paper: 0.01)."""
-    hidden: int = 64
+    hidden: int = 32
     """Width of the SAGEConv layers (see docs/learning.md for 32 vs 64)."""
     seed: int = 0
     """Seed of the initial weights and of the data order."""
@@ -64,7 +64,9 @@ class TrainConfig:
     def __post_init__(self) -> None:
         for name in ("epochs", "batch_size", "hidden", "threads"):
             if getattr(self, name) < 1:
-                raise AntplanError(f"train config: {name} must be at least 1, got {getattr(self, name)}")
+                raise AntplanError(
+                    f"train config: {name} must be at least 1, got {getattr(self, name)}"
+                )
         if not self.lr > 0:
             raise AntplanError(f"train config: lr must be positive, got {self.lr}")
 
@@ -122,11 +124,18 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
         for epoch in range(1, config.epochs + 1):
             te = time.perf_counter()
             model.train()
-            layout = train_set.epoch(torch.randperm(len(train_set), generator=gen), config.batch_size)
+            layout = train_set.epoch(
+                torch.randperm(len(train_set), generator=gen), config.batch_size
+            )
             y_scaled = (layout.y / scale).float()
             abs_sum = torch.zeros((), dtype=torch.float64)
-            bar = tqdm(range(len(layout)), desc=f"epoch {epoch}/{config.epochs}", disable=None,
-                       leave=False, mininterval=1.0)
+            bar = tqdm(
+                range(len(layout)),
+                desc=f"epoch {epoch}/{config.epochs}",
+                disable=None,
+                leave=False,
+                mininterval=1.0,
+            )
             for k in bar:
                 x, ei, batch, _ = layout[k]
                 g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
@@ -137,8 +146,12 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
                 opt.step()
                 abs_sum += loss.detach() * (g1 - g0)
             train_mae = float(abs_sum) / len(train_set) * scale
-            row = {"epoch": epoch, "train_mae": train_mae, "val_mae": None,
-                   "seconds": time.perf_counter() - te}
+            row = {
+                "epoch": epoch,
+                "train_mae": train_mae,
+                "val_mae": None,
+                "seconds": time.perf_counter() - te,
+            }
             msg = f"epoch {epoch}: train MAE {train_mae:.2f}"
             if val_set is not None:
                 val_pred = predict(model, val_set, scale)
@@ -148,12 +161,16 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
             rows.append(row)
         seconds = time.perf_counter() - t0
         train_json = asdict(config)
-        save_checkpoint(config.output, model, target_scale=scale, robot=config.robot_node,
-                        train=train_json)
+        save_checkpoint(
+            config.output, model, target_scale=scale, robot=config.robot_node, train=train_json
+        )
         write_json_atomic(config.sidecar(".config.json"), train_json)
         _write_curve(config, rows)
-        report = {"train_seconds": seconds, "train_states": len(train_set),
-                  "train_mean_v_ap": train_mean}
+        report = {
+            "train_seconds": seconds,
+            "train_states": len(train_set),
+            "train_mean_v_ap": train_mean,
+        }
         if val_set is not None:
             val_pred = predict(model, val_set, scale)
             report["val"] = quality_report(
@@ -168,12 +185,17 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
 
 def _write_curve(config: TrainConfig, rows: list[dict]) -> None:
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=["epoch", "train_mae", "val_mae", "seconds"],
-                       lineterminator="\n")
+    w = csv.DictWriter(
+        buf, fieldnames=["epoch", "train_mae", "val_mae", "seconds"], lineterminator="\n"
+    )
     w.writeheader()
     for r in rows:
-        w.writerow({k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
-                    for k, v in r.items()})
+        w.writerow(
+            {
+                k: ("" if v is None else (f"{v:.6g}" if isinstance(v, float) else v))
+                for k, v in r.items()
+            }
+        )
     write_text_atomic(config.sidecar(".curve.csv"), buf.getvalue())
 
     import matplotlib

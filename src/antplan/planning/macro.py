@@ -108,7 +108,9 @@ class MacroPlanner:
         d = [[int(x) for x in row] for row in env.move_cost]
         n_loc = env.n_locations
         # Per goal block and location: cheapest move into the block's target set.
-        carry = {b: [min(d[loc][t] for t in ts) for loc in range(n_loc)] for b, ts in targets.items()}
+        carry = {
+            b: [min(d[loc][t] for t in ts) for loc in range(n_loc)] for b, ts in targets.items()
+        }
 
         single = {b: next(iter(ts)) for b, ts in targets.items() if len(ts) == 1}
 
@@ -125,7 +127,9 @@ class MacroPlanner:
                 return 0
             # The block on the single target location of an off-target goal block must move too.
             occupant = {loc: x for x, loc in enumerate(blocks)}
-            blockers = sum(1 for b, t in single.items() if b in off and occupant.get(t, b) not in off)
+            blockers = sum(
+                1 for b, t in single.items() if b in off and occupant.get(t, b) not in off
+            )
             travel = max(d[robot][blocks[b]] + carry[b][blocks[b]] for b in off)
             return 2 * c * (len(off) + blockers) + travel
 

@@ -210,7 +210,10 @@ def solve_many_tasks(env: Env, state: State, goals: Sequence[Goal], threads: int
 
 
 def solve_many_states(
-    env: Env, states: Sequence[State] | np.ndarray, goal: Goal, threads: int = 1,
+    env: Env,
+    states: Sequence[State] | np.ndarray,
+    goal: Goal,
+    threads: int = 1,
     robot: int | np.ndarray | None = None,
 ) -> np.ndarray:
     """Optimal costs ``(len(states),)`` of one goal from many states."""
@@ -237,7 +240,9 @@ class NativePlanner:
         if not isinstance(state, State):
             raise AntplanError(f"state: expected a State, got {type(state).__name__}")
         try:
-            return prob.solve(state.blocks, state.robot, state.held, handle, want_plan, self.max_nodes)
+            return prob.solve(
+                state.blocks, state.robot, state.held, handle, want_plan, self.max_nodes
+            )
         except (ValueError, TypeError) as exc:
             env.check_state(state)  # the friendlier message, with block names
             raise AntplanError(f"state: {exc}") from None

@@ -108,7 +108,9 @@ def test_held_block_takes_the_robot_place(env):
 def test_vectorised_graphs_equal_the_oracle(robot):
     env = generate(7)
     rng = np.random.default_rng(3)
-    states = [env.random_state(rng, robot=int(rng.integers(env.n_locations + 1))) for _ in range(40)]
+    states = [
+        env.random_state(rng, robot=int(rng.integers(env.n_locations + 1))) for _ in range(40)
+    ]
     b = list(states[0].blocks)
     b[2], where = -1, b[2]
     states.append(State(tuple(b), where, 2))  # a held block (padded dynamic edges)

@@ -47,9 +47,9 @@ _COLOUR, _XY = slice(5, 9), slice(9, 11)
 class StateGraphs:
     """Graphs of ``B`` states of one environment, all with the same ``N`` nodes.
 
-    ``x[b]`` are the node features of state ``b``; edges ``(src, dst)`` are ``static_edges`` (shared)
-    followed by ``dynamic_edges[b]``. Dynamic edge slots that a state does not use (a held block)
-    hold ``pad = N`` in both rows, a dummy node that consumers drop.
+    ``x[b]`` are the node features of state ``b``; edges ``(src, dst)`` are ``static_edges``
+    (shared) followed by ``dynamic_edges[b]``. Dynamic edge slots that a state does not use (a
+    held block) hold ``pad = N`` in both rows, a dummy node that consumers drop.
     """
 
     x: np.ndarray
