@@ -30,7 +30,12 @@ def main() -> None:
     ap.add_argument("--hidden", type=int, default=None, help="width of the random model")
     ap.add_argument("--states", type=int, default=20000, help="states per env for the fast path")
     ap.add_argument("--envs", type=int, default=3, help="environments (seeds 20000..)")
-    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="also time the fast path with this many torch threads (default: cores)",
+    )
     ap.add_argument("--repeats", type=int, default=3, help="best of this many fast runs")
     args = ap.parse_args()
 
@@ -41,7 +46,6 @@ def main() -> None:
     from antplan.learning.estimator import Estimator
     from antplan.learning.model import AntModel, ModelConfig
 
-    torch.set_num_threads(args.threads)
     if args.model:
         est = Estimator.load(args.model)
     else:
@@ -52,13 +56,18 @@ def main() -> None:
     rng = np.random.default_rng(0)
     states = {e.seed: [e.random_state(rng) for _ in range(args.states)] for e in envs}
 
-    est(envs[0], states[envs[0].seed][:1000])  # warm-up
-    fast_best = float("inf")
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        fast = {e.seed: est(e, states[e.seed]) for e in envs}
-        fast_best = min(fast_best, time.perf_counter() - t)
-    n_fast = args.envs * args.states
+    fast_rates = {}
+    for threads in sorted({1, args.threads}):
+        est.threads = threads
+        est(envs[0], states[envs[0].seed][:1000])  # warm-up
+        best = float("inf")
+        for _ in range(args.repeats):
+            t = time.perf_counter()
+            fast = {e.seed: est(e, states[e.seed]) for e in envs}
+            best = min(best, time.perf_counter() - t)
+        fast_rates[threads] = args.envs * args.states / best
+    torch.set_num_threads(1)  # the references run on one thread, as the default estimator does
+    est.threads = 1
 
     n_naive = 300
     t = time.perf_counter()
@@ -83,7 +92,7 @@ def main() -> None:
         float(np.abs(fast[e.seed][:n_pyg] - pyg[e.seed] * est.target_scale).max()) for e in envs
     )
     diff_naive = max(float(np.abs(fast[e.seed][:n_naive] - naive[e.seed]).max()) for e in envs)
-    fast_rate = n_fast / fast_best
+    fast_rate = max(fast_rates.values())
     naive_rate = args.envs * n_naive / naive_s
     pyg_rate = args.envs * n_pyg / pyg_s
     print(
@@ -93,9 +102,10 @@ def main() -> None:
                 "model": args.model or "random-init",
                 "hidden": est.model.config.hidden,
                 "robot_node": est.robot,
-                "threads": args.threads,
+                "threads_tried": sorted(fast_rates),
                 "envs": args.envs,
                 "fast_states_per_s": round(fast_rate),
+                **{f"fast_states_per_s_{t}_threads": round(r) for t, r in fast_rates.items()},
                 "naive_states_per_s": round(naive_rate),
                 "pyg_batch_states_per_s": round(pyg_rate),
                 "fast_over_naive": round(fast_rate / naive_rate, 1),

@@ -17,8 +17,8 @@
 // hand-empty) is the empty plan optimal, which the search checks first.
 //
 // PRUNING. Among the optimal macro plans take one with the fewest steps. It never moves the
-// same block twice in a row: a -> b then b -> c costs d(p,a)+d(a,b)+d(b,c)+4c >= d(p,a)+d(a,c)+2c
-// (c was free before the first step too, or c = a and both steps are a no-op), so merging saves
+// same block twice in a row: a -> b then b -> e costs d(p,a)+d(a,b)+d(b,e)+4c >= d(p,a)+d(a,e)+2c
+// (e was free before the first step too, or e = a and both steps are a no-op), so merging saves
 // a step at no extra cost. After a macro step the robot stands on the location of the block it
 // just placed, so "never pick the block at the robot's location, except in the initial state"
 // is a rule on states that keeps that plan: A* on the pruned graph finds the optimal cost.
@@ -46,7 +46,10 @@
 //    min over candidates joins the last term;
 //  * travel, bound B: for each identified required x the robot must reach l_x and later carry
 //    x at least D_x: travel >= max_x (d(r, l_x) + D_x) (triangle inequality).
-// h = 2c * #required + max(A, B) is therefore a lower bound on the optimal cost-to-go; h = 0
+//  * travel, bound C: for the first two goal blocks x, y of kind (i) the robot visits l_x before
+//    T_x and l_y before T_y (first pick before last place) in one of the six orders allowed;
+//    the travel between consecutive events is at least their (set) distance.
+// h = 2c * #required + max(A, B, C) is therefore a lower bound on the optimal cost-to-go; h = 0
 // exactly in goal states. Not necessarily consistent: nodes are reopened when a cheaper path is
 // found, which keeps A* optimal with an admissible heuristic. The search stops when the
 // smallest f on the open list reaches the cost of the best goal found (an upper bound U).
@@ -192,6 +195,25 @@ struct Heuristic {
   const Problem& p;
   const CompiledGoal& g;
 
+  //! Travel bound C for two off-target goal blocks x, y: the robot visits l_x (first pick of x)
+  //! before T_x (last place of x), and l_y before T_y, in one of six orders; between consecutive
+  //! events it travels at least their distance (set distances relax the choice of target).
+  int64_t pair_bound(const SState& s, int x, int y, const int64_t* dr) const {
+    const int L = p.L;
+    const int lx = s.pos[x], ly = s.pos[y];
+    const int64_t Dx = g.dT[size_t(x) * L + lx], Dy = g.dT[size_t(y) * L + ly];
+    const int64_t ly_Tx = g.dT[size_t(x) * L + ly], lx_Ty = g.dT[size_t(y) * L + lx];
+    const int64_t TT = g.dTT[size_t(x) * g.k + y], lxly = p.dist(lx, ly);
+    const int64_t a = dr[lx], b = dr[ly];
+    int64_t c = a + Dx + ly_Tx + Dy;              // Px Fx Py Fy
+    c = std::min(c, a + lxly + ly_Tx + TT);       // Px Py Fx Fy
+    c = std::min(c, a + lxly + Dy + TT);          // Px Py Fy Fx
+    c = std::min(c, b + Dy + lx_Ty + Dx);         // Py Fy Px Fx
+    c = std::min(c, b + lxly + lx_Ty + TT);       // Py Px Fy Fx
+    c = std::min(c, b + lxly + Dx + TT);          // Py Px Fx Fy
+    return c;
+  }
+
   int64_t operator()(const SState& s) const {
     const int L = p.L;
     const int r = s.robot;
@@ -199,11 +221,13 @@ struct Heuristic {
     int n_req = 0;
     int64_t A = 0, B = 0, fd = 0;
     uint64_t sat = 0;
+    int off[2] = {-1, -1};
     for (int i = 0; i < g.k; ++i) {
       const int l = s.pos[i];
       if ((g.target[i] >> l) & 1) {
         sat |= uint64_t(1) << l;
       } else {
+        if (n_req < 2) off[n_req] = i;
         ++n_req;
         const int64_t c = g.dT[size_t(i) * L + l];
         A += p.nn[l] + c;
@@ -211,6 +235,7 @@ struct Heuristic {
         fd = std::min(fd, dr[l] - p.nn[l]);
       }
     }
+    if (off[1] >= 0) B = std::max(B, pair_bound(s, off[0], off[1], dr));
     const uint64_t blockers = s.ng | sat;
     for (int i : g.exact_list) {
       const int t = g.exact[i];
@@ -504,6 +529,14 @@ CompiledGoal::CompiledGoal(const Problem& p, const int32_t* reg, const int32_t* 
       for (int t = 0; t < p.L; ++t)
         if ((target[i] >> t) & 1) best = std::min(best, p.dist(l, t));
       dT[size_t(i) * p.L + l] = best;
+    }
+  dTT.assign(size_t(k) * k, 0);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) {
+      int64_t best = kInf;
+      for (int t = 0; t < p.L; ++t)
+        if ((target[i] >> t) & 1) best = std::min(best, dT[size_t(j) * p.L + t]);
+      dTT[size_t(i) * k + j] = best;
     }
   for (int i = 0; i < k; ++i)
     if (exact[i] >= 0) {

@@ -44,6 +44,7 @@ struct CompiledGoal {
   std::vector<uint64_t> target;       // per goal block: target locations (mask)
   std::vector<int> exact;             // per goal block: the exact location or -1
   std::vector<int64_t> dT;            // k * L: min over targets t of d(l, t)
+  std::vector<int64_t> dTT;           // k * k: min over targets of i and of j of d(t_i, t_j)
   bool hand_empty = false;
   // Regions that receive goal blocks.
   std::vector<int> regions;           // region ids

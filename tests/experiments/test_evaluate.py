@@ -97,10 +97,47 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     from antplan.cli import main
 
     assert main(["evaluate", "--envs", "9:3", "-o", str(tmp_path / "r")]) == 2
-    assert main(["evaluate", "--envs", "20000:20001", "--planners", "myopic,nope",
-                 "-o", str(tmp_path / "r")]) == 2
-    assert main(["evaluate", "--envs", "20000:20001", "--planners", "myopic,ap",
-                 "-o", str(tmp_path / "r")]) == 2
+    assert (
+        main(
+            [
+                "evaluate",
+                "--envs",
+                "20000:20001",
+                "--planners",
+                "myopic,nope",
+                "-o",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 2
+    )
+    assert (
+        main(
+            [
+                "evaluate",
+                "--envs",
+                "20000:20001",
+                "--planners",
+                "myopic,ap",
+                "-o",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 2
+    )
     assert main(["report", str(tmp_path / "missing"), "-o", str(tmp_path / "rep")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 4 and all(line.startswith("antplan: error: ") for line in err)
+
+
+def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
+    from dask.distributed import LocalCluster
+
+    cfg, folder = results
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        run_experiment(cfg, tmp_path, scheduler=cluster.scheduler_address)
+    a, b = ev.load_rows(folder), ev.load_rows(tmp_path)
+    for col in ("env", "sequence", "index", "planner", "task", "cost", "prep_cost", "candidates"):
+        assert list(a[col]) == list(b[col]), col

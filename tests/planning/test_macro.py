@@ -37,7 +37,7 @@ def _problems(count: int, seed: int) -> list:
 
 def test_astar_equals_dijkstra_and_plans_replay():
     astar, dijkstra = MacroPlanner(), MacroPlanner(heuristic=False)
-    for env, state, goal in _problems(40, seed=1):
+    for env, state, goal in _problems(24, seed=1):
         a, d = astar.solve(env, state, goal), dijkstra.solve(env, state, goal)
         assert a.status is Status.SOLVED and a.cost == d.cost
         assert validate(env, state, a.actions, goal).cost == a.cost

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from antplan.domains.blockworld import Block, State, generate
+from antplan.domains.blockworld import Block, State, WorldConfig, generate
 from antplan.errors import AntplanError
 from antplan.planning.base import Goal, Status
 from antplan.planning.fast_downward import FastDownward
@@ -112,12 +112,12 @@ def _check_against_fd(probs: list) -> None:
 
 def test_native_matches_fast_downward():
     """300 problems: identical optimal costs; every native plan replays with its cost."""
-    _check_against_fd(problems(300, seed=2026, env_seeds=range(10000, 10030)))
+    _check_against_fd(problems(300, seed=2026, env_seeds=range(10000, 10030), max_exact=2))
 
 
 @pytest.mark.slow
 def test_native_matches_fast_downward_slow():
-    _check_against_fd(problems(3000, seed=7, env_seeds=range(10100, 10400)))
+    _check_against_fd(problems(3000, seed=7, env_seeds=range(10100, 10400), max_exact=2))
 
 
 def test_native_matches_python_reference():
@@ -230,3 +230,30 @@ def test_fuzz_binding_never_crashes(seed):
     assert proc.returncode == 0, proc.stderr[-2000:]
     ok, raised, solved = proc.stdout.split()
     assert ok == "ok" and int(raised) > 500 and int(solved) > 0
+
+
+def test_large_environment_uses_wide_keys():
+    """24 locations, 9 named blocks + 12 others: the state needs a 128-bit key."""
+    cfg = WorldConfig(
+        locations_per_region=(4, 4),
+        extra_regions=(3, 3),
+        white_locations=(4, 4),
+        free_locations=(3, 3),
+        size=500.0,
+    )
+    env = generate(1, cfg)
+    assert env.n_locations == 24
+    native, python = NativePlanner(), MacroPlanner()
+    rng = np.random.default_rng(0)
+    for _ in range(8):
+        state = env.random_state(rng)
+        target = state
+        for _ in range(2):
+            target = _random_macro(env, target, rng)
+        named = rng.choice(len(env.blocks), size=9, replace=False)
+        goal = env.state_goal(
+            {env.blocks[int(b)].name: env.place_names[target.blocks[int(b)]] for b in named}
+        )
+        got = native.solve(env, state, goal)
+        assert got.cost == python.solve(env, state, goal).cost
+        assert validate(env, state, got.actions, goal).cost == got.cost

@@ -19,7 +19,7 @@ def test_fd_with_options(tmp_path):
 def test_unknown_name_and_option():
     with pytest.raises(AntplanError, match="unknown planner 'ff'.*fd"):
         get_planner("ff")
-    with pytest.raises(AntplanError, match="planner 'fd'.*heuristic"):
+    with pytest.raises(AntplanError, match="planner 'fd' does not take option 'heuristic'"):
         get_planner("fd", heuristic="hmax")
 
 

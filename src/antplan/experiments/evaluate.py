@@ -129,11 +129,11 @@ class ExperimentConfig:
 
     @classmethod
     def from_json(cls, data: dict) -> ExperimentConfig:
-        known = {f.name for f in fields(cls)}
-        if not isinstance(data, dict) or set(data) - known:
-            raise AntplanError(
-                f"{CONFIG}: field 'config' has unknown fields {sorted(set(data) - known)}"
-            )
+        if not isinstance(data, dict):
+            raise AntplanError(f"{CONFIG}: field 'config' must be an object")
+        unknown = sorted(set(data) - {f.name for f in fields(cls)})
+        if unknown:
+            raise AntplanError(f"{CONFIG}: field 'config' has unknown fields {unknown}")
         return cls(**data)
 
     def fingerprint(self) -> str:
@@ -388,8 +388,10 @@ def prepare_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> 
                 f"{path}: made by another configuration (differs in {', '.join(diff)}); "
                 "use another -o folder, or --force to start over"
             )
-    (folder / SHARDS).mkdir(parents=True, exist_ok=True)
-    write_json_atomic(path, config_document(cfg))
+    try:
+        (folder / SHARDS).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AntplanError(f"-o {folder}: cannot write here ({exc.strerror or exc})") from None
     todo = []
     for seed in cfg.seeds:
         shard = shard_path(folder, seed)
@@ -404,6 +406,7 @@ def prepare_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> 
             if not force:
                 raise AntplanError(f"{shard}: made by another configuration; use --force")
             todo.append(seed)
+    write_json_atomic(path, config_document(cfg))
     return todo
 
 

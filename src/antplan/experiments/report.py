@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import io
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -193,7 +194,8 @@ def _fmt(x, digits: int = 1) -> str:
 def table_markdown(summary: dict[str, Any]) -> str:
     lines = [
         "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
-        "95% CI (paired bootstrap) | Myopic on the same sequences | Paper avg cost | Paper improvement | Prep cost / seq | "
+        "95% CI (paired bootstrap) | Myopic on the same sequences | Paper avg cost | "
+        "Paper improvement | Prep cost / seq | "
         "Candidates / task | Not myopic's choice | Time / task |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -301,8 +303,12 @@ def cost_by_index_png(rows: dict[str, np.ndarray], path: str | Path) -> None:
         sub = {p: {k: v for k, v in costs[p].items() if k in keys} for p in planners}
         ax2 = fig.add_subplot(1, 2, 2, sharey=ax)
         n_sub = len({k[0] for k in keys})
-        _draw_lines(ax2, sub, planners,
-                    f"the {n_sub} environments the oracles ran on, {len(keys)} sequences")
+        _draw_lines(
+            ax2,
+            sub,
+            planners,
+            f"the {n_sub} environments the oracles ran on, {len(keys)} sequences",
+        )
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=150, bbox_inches="tight")
 
@@ -379,6 +385,9 @@ def write_report(results: str | Path, out: str | Path, example: bool = True) -> 
     cost_by_index_png(rows, out / "cost_by_index.png")
     summary["example"] = None
     if example:
-        summary["example"] = example_png(results, rows, out / "example.png")
+        try:
+            summary["example"] = example_png(results, rows, out / "example.png")
+        except AntplanError as exc:  # e.g. the model file has moved: the rest still stands
+            print(f"antplan report: no example figure ({exc})", file=sys.stderr)
     write_json_atomic(out / "summary.json", summary)
     return summary

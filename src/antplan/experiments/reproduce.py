@@ -53,11 +53,25 @@ class Scale:
     """Planners evaluated."""
     budget_s: int = 0
     """The wall-time target on the 2-core reference machine (documentation, not enforced)."""
+    workers: int | None = None
+    """Default worker processes (None: the number of cores; 1: in this process, which is
+    faster when the work is smaller than starting workers)."""
 
 
 SCALES: dict[str, Scale] = {
     "smoke": Scale(
-        "smoke", (0, 6), (10000, 10002), 30, 2, (20000, 20002), 3, 4, 20, None, budget_s=60
+        "smoke",
+        (0, 6),
+        (10000, 10002),
+        30,
+        2,
+        (20000, 20002),
+        3,
+        4,
+        20,
+        None,
+        budget_s=60,
+        workers=1,
     ),
     "small": Scale(
         "small", (0, 40), (10000, 10010), 100, 5, (20000, 20008), 20, 10, 200, 4, budget_s=300
@@ -92,6 +106,7 @@ def reproduce(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    workers = workers if workers is not None or scheduler else scale.workers
     write_json_atomic(out / "scale.json", {**asdict(scale), "seed": seed})
     timings: dict[str, float] = {}
     par = (["--workers", str(workers)] if workers else []) + (

@@ -31,18 +31,20 @@ class Estimator:
         model: AntModel,
         target_scale: float = 1.0,
         robot: bool = False,
-        threads: int | None = None,
+        threads: int | None = 1,
     ):
         self.model = model.eval()
         self.target_scale = float(target_scale)
         self.robot = bool(robot)
         self.threads = threads
-        """torch intra-op threads for a call (None: leave torch's setting alone)."""
+        """torch intra-op threads during a call (default 1: callers parallelise over processes,
+        and intra-op threads that spin on an oversubscribed machine are slower than one; None
+        leaves torch's setting alone)."""
         self._fast = FastForward(self.model)
         self._static: weakref.WeakKeyDictionary[Env, StaticStructure] = weakref.WeakKeyDictionary()
 
     @classmethod
-    def load(cls, path: str | os.PathLike, threads: int | None = None) -> Estimator:
+    def load(cls, path: str | os.PathLike, threads: int | None = 1) -> Estimator:
         """Load a checkpoint written by ``antplan train`` (one-line AntplanError if unusable)."""
         ck = load_checkpoint(path)
         return cls(ck.model, ck.target_scale, ck.robot, threads)

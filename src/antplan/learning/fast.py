@@ -66,10 +66,13 @@ def dynamic_neighbours(
     slot_key = dst * n_states + b_idx  # one (node, state) cell
     degree = np.bincount(slot_key, minlength=p * n_states)
     k = max(int(degree.max(initial=0)), 1)
-    order = np.argsort(slot_key, kind="stable")
-    slot_key, src = slot_key[order], src[order]
-    first = np.searchsorted(slot_key, slot_key, side="left")
-    rank = np.arange(len(slot_key)) - first
+    if k == 1:  # at most one dynamic in-neighbour per node (no robot node): no sorting
+        rank = np.zeros(len(slot_key), dtype=np.int64)
+    else:
+        order = np.argsort(slot_key, kind="stable")
+        slot_key, src = slot_key[order], src[order]
+        first = np.searchsorted(slot_key, slot_key, side="left")
+        rank = np.arange(len(slot_key)) - first
     flat = np.empty((k, p * n_states), dtype=np.int64)
     flat[:] = n_nodes * n_states + np.tile(np.arange(n_states), p)  # zero row of the same state
     flat[rank, slot_key] = src * n_states + (slot_key % n_states)
@@ -113,16 +116,16 @@ class FastForward:
         p = n + 1
         nbr, dyn_deg = dynamic_neighbours(n, dyn)
         inv_deg = (1.0 / (static.static_degree[:, None] + dyn_deg).clamp_(min=1.0)).unsqueeze(-1)
-        h = torch.zeros(p, n_states, f, dtype=torch.float32)
-        h[:n] = x.transpose(0, 1)
+        h = torch.cat([x.transpose(0, 1), x.new_zeros(1, n_states, f)])  # (P, B, F)
 
         def neighbour_sum(t: torch.Tensor) -> torch.Tensor:  # t (P, B, C) -> sums (P, B, C)
             c = t.shape[2]
-            rows = t.reshape(p, n_states * c)
-            agg = torch.zeros_like(rows).index_add_(0, static.dst, rows.index_select(0, static.src))
-            agg, flat = agg.view(p * n_states, c), t.reshape(p * n_states, c)
-            for kk in range(nbr.shape[0]):
+            flat = t.reshape(p * n_states, c)
+            agg = flat.index_select(0, nbr[0])  # dynamic in-neighbours (zero row if none)
+            for kk in range(1, nbr.shape[0]):
                 agg += flat.index_select(0, nbr[kk])
+            rows = t.reshape(p, n_states * c)
+            agg.view(p, n_states * c).index_add_(0, static.dst, rows.index_select(0, static.src))
             return agg.view(p, n_states, c)
 
         for w_l, b_l, w_r in self.layers:

@@ -164,11 +164,14 @@ def state_arrays(
             raise AntplanError(f"states: expected State objects, got {type(s).__name__}")
         if len(s.blocks) != n:
             raise AntplanError(f"state has {len(s.blocks)} blocks, environment has {n}")
-    blocks = np.array([s.blocks for s in states], dtype=np.int64).reshape(len(states), n)
+    try:
+        blocks = np.array([s.blocks for s in states], dtype=np.int64).reshape(len(states), n)
+        robots = np.array([s.robot for s in states], dtype=np.int64)
+        held = np.array([s.held for s in states], dtype=np.int64)
+    except (OverflowError, TypeError, ValueError) as exc:
+        raise AntplanError(f"states: expected integer locations ({exc})") from None
     if blocks.size and (blocks.min() < -1 or blocks.max() >= env.n_locations):
         raise AntplanError(f"state: block locations must be in [-1, {env.n_locations})")
-    robots = np.array([s.robot for s in states], dtype=np.int64)
-    held = np.array([s.held for s in states], dtype=np.int64)
     if len(states) and (robots.min() < 0 or robots.max() > env.n_locations):
         raise AntplanError(f"state: robot place must be in [0, {env.n_locations}]")
     if len(states) and (held.min() < -1 or held.max() >= n):
@@ -187,7 +190,11 @@ def cost_matrix(
     threads: int = 1,
     robot: int | np.ndarray | None = None,
 ) -> np.ndarray:
-    """Optimal costs ``(len(states), len(goals))`` int64, -1 where unsolvable; GIL released."""
+    """Optimal costs ``(len(states), len(goals))`` int64, -1 where unsolvable; GIL released.
+
+    A goal that no state can satisfy (``env.check_goal`` fails) or a malformed state raises
+    :class:`AntplanError`; ``threads`` C++ threads share the work.
+    """
     if not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 1024:
         raise AntplanError(f"threads: expected an integer in [1, 1024], got {threads!r}")
     prob = compile_env(env)

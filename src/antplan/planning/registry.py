@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable
 from functools import cache
 
@@ -44,10 +45,27 @@ def get_planner(name: str | None = None, **options) -> Planner:
     """
     name = default_planner_name() if name is None else name
     factory = _factory(name)
+    _check_options(name, factory, options)
     try:
         return factory(**options)
     except TypeError as exc:
         raise AntplanError(f"planner '{name}': {exc}") from None
+
+
+def _check_options(name: str, factory: Callable[..., Planner], options: dict) -> None:
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    takes = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
+    for key in options:
+        if key not in takes:
+            raise AntplanError(
+                f"planner '{name}' does not take option '{key}'"
+                f" (it takes: {', '.join(takes) or 'none'})"
+            )
 
 
 @cache
