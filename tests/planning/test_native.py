@@ -19,7 +19,7 @@ import pytest
 from antplan.domains.blockworld import Block, State, WorldConfig, generate
 from antplan.errors import AntplanError
 from antplan.planning.base import Goal, Status
-from antplan.planning.fast_downward import FastDownward
+from antplan.planning.fast_downward import LMCUT, FastDownward
 from antplan.planning.macro import MacroPlanner
 from antplan.planning.native import (
     NativePlanner,
@@ -97,9 +97,17 @@ def problems(count: int, seed: int, env_seeds: range, max_exact: int = 4) -> lis
 
 
 def _check_against_fd(probs: list) -> None:
-    fd, native = FastDownward(), NativePlanner()
+    native = NativePlanner()
+    hmax, lmcut = FastDownward(time_limit=30), FastDownward(search=LMCUT, time_limit=300)
+
+    def fd_solve(p):
+        # hmax (the paper's configuration) needs minutes on a rare exact goal: LM-cut, equally
+        # optimal, then decides it.
+        ref = hmax.solve(*p)
+        return lmcut.solve(*p) if ref.status is Status.TIMEOUT else ref
+
     with ThreadPoolExecutor(2) as pool:  # each FD call runs in its own temporary directory
-        oracle = list(pool.map(lambda p: fd.solve(*p), probs))
+        oracle = list(pool.map(fd_solve, probs))
     assert any(env.obstacles for env, _, _ in probs)
     assert any(s.held >= 0 for _, s, _ in probs)
     for (env, state, goal), ref in zip(probs, oracle, strict=True):

@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from antplan.commands._parallel import add_parallel_options, check_workers
+
 DESCRIPTION = """\
 Generate the labelled data the estimator learns from (paper section V-B). For every environment
 seed in --envs: the environment, --states random states (blocks placed at random, one per
@@ -23,7 +25,7 @@ examples:
   antplan datagen --envs 0:250 --states 200 -o data/train
   antplan datagen --envs 10000:10150 --states 200 -o data/test --workers 2
   antplan datagen --envs 0:4 --states 10 -o /tmp/small --planner fd
-  antplan datagen --envs 0:250 -o data/train --scheduler tcp://10.0.0.5:8786"""
+  antplan datagen --envs 0:250 -o data/train --scheduler tcp://scheduler-host:8786"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,19 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="random states per environment (default: 200)",
     )
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="data set folder")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        metavar="N",
-        help="local worker processes (default: the number of cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run the shards on this Dask distributed scheduler, e.g. tcp://host:8786",
-    )
+    add_parallel_options(p, "the shards")
     p.add_argument(
         "--planner",
         choices=("native", "fd", "python"),
@@ -95,8 +85,7 @@ def run(args: argparse.Namespace) -> int:
     seeds = dg.parse_range(args.envs)
     if args.states < 1:
         raise AntplanError(f"--states {args.states}: expected a positive number")
-    if args.workers is not None and args.workers < 1:
-        raise AntplanError(f"--workers {args.workers}: expected a positive number")
+    check_workers(args.workers)
     world = load_with(args.config, WorldConfig.from_json) if args.config else WorldConfig()
     planner = dg.resolve_planner(args.planner)
     cfg = dg.DatagenConfig(seeds=seeds, states=args.states, planner=planner, world=world)

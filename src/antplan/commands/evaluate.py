@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from antplan.commands._parallel import add_parallel_options, check_workers
+
 DESCRIPTION = """\
 Evaluate planners on task sequences (paper section VII, Table I). For every environment seed in
 --envs, --sequences sequences of --length tasks drawn from the environment's task distribution;
@@ -94,19 +96,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="CONFIG.json",
         help="world generator configuration (default: the built-in defaults)",
     )
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        metavar="N",
-        help="local worker processes (default: the number of cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run the environments on this Dask distributed scheduler",
-    )
+    add_parallel_options(p, "the environments")
     p.add_argument(
         "--force", action="store_true", help="replace results made by another configuration"
     )
@@ -146,12 +136,10 @@ def run_experiment(cfg, folder: Path, workers=None, scheduler=None, force=False)
     """Evaluate ``cfg`` into ``folder`` (resumable); print a summary line; return the totals."""
     from tqdm import tqdm
 
-    from antplan.errors import AntplanError
     from antplan.experiments import evaluate as ev
     from antplan.experiments.execution import default_workers, run_shards
 
-    if workers is not None and workers < 1:
-        raise AntplanError(f"--workers {workers}: expected a positive number")
+    check_workers(workers)
     todo = ev.prepare_folder(folder, cfg, force=force)
     n_workers = 1 if scheduler else min(workers or default_workers(), max(len(todo), 1))
     print(

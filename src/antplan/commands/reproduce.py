@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from antplan.commands._parallel import add_parallel_options
+
 DESCRIPTION = """\
 Run the paper's whole pipeline at a named scale into OUT: labelled data (datagen), the
 estimator (train), the evaluation (evaluate) and the report (report). Each stage skips what is
@@ -34,23 +36,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--scale",
         choices=("smoke", "small", "paper"),
-        default="smoke",
-        help="sizes of the run (default: smoke)",
-    )
-    p.add_argument("-o", "--output", required=True, metavar="OUT", help="run folder")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        metavar="N",
-        help="local worker processes (default: the number of cores)",
+        default="paper",
+        help="sizes of the run (default: paper, the paper's sizes, about 15 min on 2 cores)",
     )
     p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="run datagen and evaluation shards on this Dask scheduler",
+        "-o", "--output", default=None, metavar="OUT", help="run folder (default: runs/SCALE)"
     )
+    add_parallel_options(p, "the datagen and evaluation shards")
     p.add_argument("--seed", type=int, default=0, help="training and evaluation seed")
     p.set_defaults(func=run)
 
@@ -60,12 +52,13 @@ def run(args: argparse.Namespace) -> int:
 
     from antplan.experiments.reproduce import SCALES, reproduce
 
+    output = args.output or f"runs/{args.scale}"
     reproduce(
         SCALES[args.scale],
-        args.output,
+        output,
         workers=args.workers,
         scheduler=args.scheduler,
         seed=args.seed,
     )
-    print((Path(args.output) / "report" / "table.md").read_text(), end="")
+    print((Path(output) / "report" / "table.md").read_text(), end="")
     return 0

@@ -21,7 +21,7 @@ class Trace:
 
 
 def simulate(env: PlanningEnv, state: Hashable, actions: Sequence[Action]) -> Trace:
-    """Apply ``actions`` in order from ``state``; raise :class:`InvalidAction` at the first bad one."""
+    """Apply ``actions`` in order from ``state``; raise :class:`InvalidAction` at the first bad."""
     states = [state]
     cost = 0
     for i, action in enumerate(actions):

@@ -69,7 +69,9 @@ class WorldConfig:
             object.__setattr__(self, f.name, value)
             if isinstance(value, tuple):
                 if len(value) != 2 or value[0] > value[1] or value[0] < 0:
-                    raise AntplanError(f"config field '{f.name}': expected [low, high], got {value}")
+                    raise AntplanError(
+                        f"config field '{f.name}': expected [low, high], got {value}"
+                    )
         if self.locations_per_region[0] < 1 or self.white_locations[0] < 1:
             raise AntplanError("config: every region needs at least one location")
         if not 0 <= self.colour_match <= 1 or not 0 <= self.two_directive_fraction <= 1:
@@ -89,7 +91,9 @@ class WorldConfig:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise AntplanError(f"config: unknown field '{unknown[0]}' (known: {', '.join(sorted(known))})")
+            raise AntplanError(
+                f"config: unknown field '{unknown[0]}' (known: {', '.join(sorted(known))})"
+            )
         try:
             return cls(**data)
         except TypeError as exc:
@@ -98,6 +102,7 @@ class WorldConfig:
 
 def _typed(name: str, value, default):
     """``value`` checked against the type of the field's ``default`` (ints widen to floats)."""
+
     def number(v, like):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             return None
@@ -106,8 +111,11 @@ def _typed(name: str, value, default):
         return v if isinstance(v, int) else None
 
     if isinstance(default, tuple):
-        items = [number(v, d) for v, d in zip(value, default, strict=False)] if isinstance(
-            value, tuple) else None
+        items = (
+            [number(v, d) for v, d in zip(value, default, strict=False)]
+            if isinstance(value, tuple)
+            else None
+        )
         if items is None or len(value) != len(default) or None in items:
             kind = "numbers" if isinstance(default[0], float) else "integers"
             raise AntplanError(f"config field '{name}': expected [low, high] {kind}, got {value!r}")

@@ -66,7 +66,9 @@ def _place_rect(rng, w, h, size, taken) -> tuple:
 def _attempt(seed: int, cfg: WorldConfig, rng: np.random.Generator) -> Env:
     size = cfg.size
     n_extra = _draw(rng, cfg.extra_regions)
-    extra = [EXTRA_COLOURS[i] for i in sorted(rng.choice(len(EXTRA_COLOURS), n_extra, replace=False))]
+    extra = [
+        EXTRA_COLOURS[i] for i in sorted(rng.choice(len(EXTRA_COLOURS), n_extra, replace=False))
+    ]
     colours = ["red", "blue", *extra, "white"]
     regions, locations, taken = [], [], []
     pad = cfg.slot_spacing / 2
@@ -82,7 +84,9 @@ def _attempt(seed: int, cfg: WorldConfig, rng: np.random.Generator) -> Env:
             c = pad + k * cfg.slot_spacing
             xy = (rect[0] + c, rect[1] + pad) if horizontal else (rect[0] + pad, rect[1] + c)
             members.append(len(locations))
-            locations.append(Location(f"{colour}_{k}", len(regions), (round(xy[0], 1), round(xy[1], 1))))
+            locations.append(
+                Location(f"{colour}_{k}", len(regions), (round(xy[0], 1), round(xy[1], 1)))
+            )
         regions.append(Region(colour, colour, rect, tuple(members)))
     obstacles = []
     for _ in range(_draw(rng, cfg.obstacles)):

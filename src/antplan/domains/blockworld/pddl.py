@@ -13,7 +13,6 @@ from importlib import resources
 from antplan.domains.blockworld.world import Env, State
 from antplan.planning.base import Goal
 
-
 _PICK_PLACE = "(increase (total-cost) 100)"
 
 
@@ -30,11 +29,15 @@ def goal_atoms_pddl(env: Env, goal: Goal) -> list[str]:
     for atom in goal.atoms:
         pred = atom[0].lower()
         if pred == "in-region":
-            out.append(f"(in-region {env.blocks[env.block(atom[1])].name} "
-                       f"{env.regions[env.region(atom[2])].name})")
+            out.append(
+                f"(in-region {env.blocks[env.block(atom[1])].name} "
+                f"{env.regions[env.region(atom[2])].name})"
+            )
         elif pred == "at":
-            out.append(f"(at {env.blocks[env.block(atom[1])].name} "
-                       f"{env.place_names[env.location(atom[2])]})")
+            out.append(
+                f"(at {env.blocks[env.block(atom[1])].name} "
+                f"{env.place_names[env.location(atom[2])]})"
+            )
         elif pred == "hand-empty":
             out.append("(hand-empty)")
     return out

@@ -37,7 +37,9 @@ class Task:
     def parse(cls, text: str) -> Task:
         """Parse ``A:red,B:blue``."""
         if not isinstance(text, str) or not text.strip():
-            raise AntplanError("task: expected 'BLOCK:REGION[,BLOCK:REGION...]', got an empty string")
+            raise AntplanError(
+                "task: expected 'BLOCK:REGION[,BLOCK:REGION...]', got an empty string"
+            )
         directives = []
         for part in text.split(","):
             m = _DIRECTIVE.match(part)

@@ -254,15 +254,15 @@ class Env:
         for b, loc in at.items():
             for r, bs in per_region.items():
                 if b in bs and self.locations[loc].region != r:
-                    raise AntplanError(
-                        f"goal puts block {self.blocks[b].name} in two regions"
-                    )
+                    raise AntplanError(f"goal puts block {self.blocks[b].name} in two regions")
 
     # -- states -----------------------------------------------------------------------------
     def check_state(self, state: State) -> None:
         """Raise :class:`AntplanError` unless ``state`` is a valid state of this environment."""
         if len(state.blocks) != len(self.blocks):
-            raise AntplanError(f"state has {len(state.blocks)} blocks, environment has {len(self.blocks)}")
+            raise AntplanError(
+                f"state has {len(state.blocks)} blocks, environment has {len(self.blocks)}"
+            )
         if not 0 <= state.robot <= self.n_locations:
             raise AntplanError(f"state: robot place {state.robot} out of range")
         held = [i for i, loc in enumerate(state.blocks) if loc == -1]
@@ -326,7 +326,7 @@ class Env:
         return state
 
     def random_state(self, rng: np.random.Generator, robot: int | None = None) -> State:
-        """A uniformly random injective placement of the blocks; robot at ``robot`` (default start)."""
+        """A uniformly random injective placement of the blocks; the robot at ``robot`` or start."""
         locs = rng.permutation(self.n_locations)[: len(self.blocks)]
         return State(tuple(int(x) for x in locs), self.start_place if robot is None else robot)
 
@@ -338,8 +338,12 @@ class Env:
             "seed": self.seed,
             "config": self.config.to_json(),
             "regions": [
-                {"name": r.name, "colour": r.colour, "rect": list(r.rect),
-                 "locations": [self.locations[i].name for i in r.locations]}
+                {
+                    "name": r.name,
+                    "colour": r.colour,
+                    "rect": list(r.rect),
+                    "locations": [self.locations[i].name for i in r.locations],
+                }
                 for r in self.regions
             ],
             "locations": [
@@ -364,7 +368,9 @@ class Env:
         config = WorldConfig.from_json(f.get("config", dict))
         regions_json = f.get("regions", list)
         locs_json = f.get("locations", list)
-        region_names = [Fields(r, f"regions[{i}]").get("name", str) for i, r in enumerate(regions_json)]
+        region_names = [
+            Fields(r, f"regions[{i}]").get("name", str) for i, r in enumerate(regions_json)
+        ]
         if len(set(region_names)) != len(region_names):
             raise AntplanError("field 'regions': region names must be unique")
         locations = []
@@ -373,7 +379,9 @@ class Env:
             rname = lf.get("region", str)
             if rname not in region_names:
                 raise AntplanError(f"field 'locations[{i}].region': unknown region '{rname}'")
-            locations.append(Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy")))
+            locations.append(
+                Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy"))
+            )
         loc_names = [loc.name for loc in locations]
         if len(set(loc_names)) != len(loc_names) or START in loc_names:
             raise AntplanError("field 'locations': names must be unique and not 'start'")
@@ -395,8 +403,10 @@ class Env:
             raise AntplanError("field 'blocks': block names must be unique")
         if len(blocks) >= len(locations):
             raise AntplanError("field 'blocks': need fewer blocks than locations")
-        obstacles = tuple(_rect(Fields({"rect": o}, f"obstacles[{i}]"), "rect")
-                          for i, o in enumerate(f.get("obstacles", list)))
+        obstacles = tuple(
+            _rect(Fields({"rect": o}, f"obstacles[{i}]"), "rect")
+            for i, o in enumerate(f.get("obstacles", list))
+        )
         places = f.get("places", list)
         if places != loc_names + [START]:
             raise AntplanError("field 'places': must list the locations in order, then 'start'")
@@ -459,7 +469,9 @@ def _rect(f: Fields, key: str) -> Rect:
 def _colour(f: Fields, key: str) -> str:
     c = f.get(key, str)
     if c not in RGBA:
-        raise AntplanError(f"field '{f._name(key)}': unknown colour '{c}' (known: {', '.join(RGBA)})")
+        raise AntplanError(
+            f"field '{f._name(key)}': unknown colour '{c}' (known: {', '.join(RGBA)})"
+        )
     return c
 
 
