@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from antplan.experiments.evaluate import COLUMNS
 from antplan.experiments.report import (
     bootstrap_indices,
     fraction_bootstrap,
@@ -54,22 +55,7 @@ def test_oracle_fraction_by_hand():
 
 def _rows(costs):
     """Rows from {planner: {(env, seq): [task costs]}}."""
-    cols = {
-        k: []
-        for k in (
-            "env",
-            "sequence",
-            "index",
-            "planner",
-            "task",
-            "cost",
-            "prep_cost",
-            "seconds",
-            "prep_seconds",
-            "candidates",
-            "deviated",
-        )
-    }
+    cols = {k: [] for k in COLUMNS}
     for p, seqs in costs.items():
         for (e, s), cs in seqs.items():
             for i, c in enumerate(cs):

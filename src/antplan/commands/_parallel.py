@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from antplan.errors import AntplanError
 
@@ -28,3 +29,12 @@ def check_workers(workers: int | None) -> None:
     """Reject ``--workers`` below one with a one-line error."""
     if workers is not None and workers < 1:
         raise AntplanError(f"--workers {workers}: expected a positive number")
+
+
+def env_progress_bar(total: int, desc: str):
+    """A tqdm bar on stderr counting environments (rate and ETA; off when not a terminal)."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total, unit="env", desc=desc, file=sys.stderr, disable=None, dynamic_ncols=True
+    )

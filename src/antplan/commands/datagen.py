@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from antplan.commands._parallel import add_parallel_options, check_workers
+from antplan.commands._parallel import add_parallel_options, check_workers, env_progress_bar
 
 DESCRIPTION = """\
 Generate the labelled data the estimator learns from (paper section V-B). For every environment
@@ -74,7 +74,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
 
     from antplan.domains.blockworld.config import WorldConfig
     from antplan.errors import AntplanError
@@ -105,14 +104,7 @@ def run(args: argparse.Namespace) -> int:
     )
     t0 = time.perf_counter()
     totals = {"plans": 0, "generate_s": 0.0, "plan_s": 0.0, "write_s": 0.0}
-    bar = tqdm(
-        total=len(todo),
-        unit="env",
-        desc="datagen",
-        file=sys.stderr,
-        disable=None,
-        dynamic_ncols=True,
-    )
+    bar = env_progress_bar(len(todo), "datagen")
 
     def progress(result: dict) -> None:
         for key in totals:

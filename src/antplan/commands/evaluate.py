@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from antplan.commands._parallel import add_parallel_options, check_workers
+from antplan.commands._parallel import add_parallel_options, check_workers, env_progress_bar
 
 DESCRIPTION = """\
 Evaluate planners on task sequences (paper section VII, Table I). For every environment seed in
@@ -134,7 +134,6 @@ def run(args: argparse.Namespace) -> int:
 
 def run_experiment(cfg, folder: Path, workers=None, scheduler=None, force=False) -> dict:
     """Evaluate ``cfg`` into ``folder`` (resumable); print a summary line; return the totals."""
-    from tqdm import tqdm
 
     from antplan.experiments import evaluate as ev
     from antplan.experiments.execution import default_workers, run_shards
@@ -154,14 +153,7 @@ def run_experiment(cfg, folder: Path, workers=None, scheduler=None, force=False)
     totals: dict[str, float] = {}
     rows = 0
     t0 = time.perf_counter()
-    bar = tqdm(
-        total=len(jobs),
-        unit="env",
-        desc="evaluate",
-        file=sys.stderr,
-        disable=None,
-        dynamic_ncols=True,
-    )
+    bar = env_progress_bar(len(jobs), "evaluate")
 
     def progress(result: dict) -> None:
         nonlocal rows
