@@ -56,10 +56,14 @@ def greedy_plan(env, state, task):
         members = env.regions[r].locations
         free = [loc for loc in members if loc not in blocks]
         if not free:
-            blocker = next(x for x, loc in enumerate(blocks)
-                           if loc in members and (x, r) not in wanted)
-            outside = next(loc for loc in range(env.n_locations)
-                           if loc not in blocks and env.locations[loc].region != r)
+            blocker = next(
+                x for x, loc in enumerate(blocks) if loc in members and (x, r) not in wanted
+            )
+            outside = next(
+                loc
+                for loc in range(env.n_locations)
+                if loc not in blocks and env.locations[loc].region != r
+            )
             carry(blocker, outside)
             free = [loc for loc in members if loc not in blocks]
         carry(b, free[0])
