@@ -22,6 +22,11 @@ EPILOG = """examples:
   antplan env show env.json -o env.png
   antplan tasks env.json
   antplan plan env.json --task "A:red,B:blue" --planner fd
+  antplan datagen --envs 0:250 --states 200 -o data/train
+  antplan train data/train --val data/test -o model.pt
+  antplan evaluate --model model.pt --envs 20000:20032 -o results/
+  antplan report results/ -o report/
+  antplan reproduce --scale small           # all of the above, about 2 minutes
 run 'antplan COMMAND --help' for the options and an example of each command."""
 
 
