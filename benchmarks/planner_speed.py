@@ -22,8 +22,8 @@ import time
 import numpy as np
 
 from antplan.domains.blockworld import generate
+from antplan.domains.blockworld.planners.native import NativePlanner, cost_matrix
 from antplan.planning.fast_downward import HMAX, FastDownward
-from antplan.planning.native import NativePlanner, cost_matrix
 
 
 def per_call(f, min_seconds: float = 0.002) -> float:

@@ -12,7 +12,7 @@ import importlib
 import sys
 
 from antplan import __version__
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 #: Sub-command modules in the order ``antplan --help`` lists them (data flows top to bottom).
 COMMANDS = ("env", "tasks", "plan", "demo", "datagen", "train", "evaluate", "report", "reproduce")

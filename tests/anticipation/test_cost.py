@@ -6,7 +6,7 @@ import pytest
 
 from antplan.anticipation import cost
 from antplan.anticipation.cost import anticipatory_cost, expected_cost, task_costs
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 from antplan.experiments.datagen import sample_states
 from antplan.planning import PlanResult, Status, get_planner
 from antplan.planning.simulate import validate
@@ -20,8 +20,8 @@ def _has(module):
     return True
 
 
-HAS_NATIVE = _has("antplan.planning.native")
-HAS_PYTHON = _has("antplan.planning.macro")
+HAS_NATIVE = _has("antplan.domains.blockworld.planners.native")
+HAS_PYTHON = _has("antplan.domains.blockworld.planners.macro")
 needs_python = pytest.mark.skipif(not HAS_PYTHON, reason="python planner not available")
 needs_native = pytest.mark.skipif(not HAS_NATIVE, reason="native planner not built")
 

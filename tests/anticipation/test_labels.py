@@ -8,9 +8,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from antplan.anticipation import labels
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
 from antplan.domains.blockworld.world import State
-from antplan.errors import AntplanError
 
 
 def _fake(env, n, seed=0):

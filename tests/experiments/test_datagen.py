@@ -13,16 +13,16 @@ import pytest
 
 from antplan.anticipation import labels
 from antplan.cli import main
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
-from antplan.errors import AntplanError
 from antplan.experiments import datagen as dg
 from antplan.planning import get_planner
 
 
 def _fast_planner():
     for name, module in (
-        ("native", "antplan.planning.native"),
-        ("python", "antplan.planning.macro"),
+        ("native", "antplan.domains.blockworld.planners.native"),
+        ("python", "antplan.domains.blockworld.planners.macro"),
     ):
         try:
             __import__(module)
@@ -150,7 +150,7 @@ def test_small_run_labels_manifest_and_planner_cross_check(tmp_path, capsys):
 
 def _has_python():
     try:
-        import antplan.planning.macro  # noqa: F401
+        import antplan.domains.blockworld.planners.macro  # noqa: F401
     except ImportError:
         return False
     return True

@@ -5,8 +5,8 @@ import pytest
 
 from antplan.anticipation.planners import Myopic
 from antplan.commands.evaluate import run_experiment
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
-from antplan.errors import AntplanError
 from antplan.experiments import evaluate as ev
 from antplan.experiments.report import write_report
 

@@ -7,7 +7,7 @@ from math import isqrt
 
 import pytest
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 from antplan.experiments.execution import run_shards
 
 

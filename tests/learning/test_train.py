@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from antplan.cli import main
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 from antplan.learning import checkpoint
 from antplan.learning.dataset import load_graphs
 from antplan.learning.estimator import Estimator

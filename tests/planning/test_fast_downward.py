@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 from antplan.planning import Goal, Status
 from antplan.planning import fast_downward as fdm
 from antplan.planning.fast_downward import HMAX, LMCUT, FastDownward, parse_plan

@@ -4,7 +4,7 @@ import importlib
 
 import pytest
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 from antplan.planning import Planner, default_planner_name, get_planner, registry
 from antplan.planning.fast_downward import LMCUT, FastDownward
 
@@ -31,7 +31,7 @@ def test_missing_backend_reports_the_import_error(monkeypatch):
 
 def _native_works() -> bool:
     try:
-        importlib.import_module("antplan.planning.native").NativePlanner()
+        importlib.import_module("antplan.domains.blockworld.planners.native").NativePlanner()
     except Exception:
         return False
     return True

@@ -2,9 +2,9 @@
 
 import pytest
 
+from antplan.core.types import InvalidAction
 from antplan.domains.blockworld import State
 from antplan.domains.blockworld.world import START
-from antplan.planning.base import InvalidAction
 from antplan.planning.simulate import simulate, validate
 
 

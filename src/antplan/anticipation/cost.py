@@ -12,9 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from antplan.core.errors import AntplanError
+from antplan.core.types import Planner
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.planning.base import Planner
 
 
 def task_probabilities(env: Env) -> np.ndarray:
@@ -30,9 +30,9 @@ def expected_cost(env: Env, costs: np.ndarray) -> np.ndarray:
 
 
 def _native_cost_matrix():
-    """``antplan.planning.native.cost_matrix`` if the module and its extension import, else None."""
+    """``antplan.domains.blockworld.planners.native.cost_matrix`` if the module and its extension import, else None."""
     try:
-        from antplan.planning.native import cost_matrix, native_module
+        from antplan.domains.blockworld.planners.native import cost_matrix, native_module
 
         native_module()  # the module imports without a build; this raises without one
     except (ImportError, AntplanError):
@@ -43,7 +43,7 @@ def _native_cost_matrix():
 def task_costs(env: Env, states: Sequence[State], planner: Planner | None = None) -> np.ndarray:
     """V*_tau(s) for every state (rows) and task (columns, ``env.tasks`` order): int64 (N, T).
 
-    ``planner=None`` uses :func:`antplan.planning.native.cost_matrix` when it imports, else
+    ``planner=None`` uses :func:`antplan.domains.blockworld.planners.native.cost_matrix` when it imports, else
     ``get_planner()`` solving one problem at a time; a given planner's ``solve`` is looped over.
     Raises :class:`AntplanError` if any task is unsolvable (or the planner fails) from a state.
     """

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path, read_json
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.io import atomic_path, read_json
 
 FORMAT_VERSION = 1
 """Version of the shard layout; bump when columns or metadata change meaning."""

@@ -7,7 +7,7 @@ and ``end_state`` the state it ends in (the start of the next task). Planners th
 ``prepare = None``.
 
 * ``myopic``: the optimal plan for the task alone, V*_tau(s0) (the paper's N.L. Myopic).
-* ``ap``: Alg. 1. Candidates s' from :func:`~antplan.anticipation.goals.alternate_goal_states`,
+* ``ap``: Alg. 1. Candidates s' from :func:`~antplan.domains.blockworld.goals.alternate_goal_states`,
   V*_{s'}(s0) for all of them in one batch (exact goal states, native ``solve_many_tasks`` when
   available), one estimator batch for ``Estimator(s')``, argmin of the sum (Eq. 2 with the learned
   V_AP); ties go to the myopic end state, whose plan is then executed as is. Otherwise only the
@@ -28,11 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from antplan.anticipation.goals import MAX_CANDIDATES, alternate_goal_states, manipulated_blocks
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action, Goal, Planner
+from antplan.domains.blockworld.goals import (
+    MAX_CANDIDATES,
+    alternate_goal_states,
+    manipulated_blocks,
+)
 from antplan.domains.blockworld.tasks import Task
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.planning.base import Action, Goal, Planner
 from antplan.planning.simulate import simulate
 
 Estimator = Callable[[Env, Sequence[State]], np.ndarray]
@@ -89,7 +93,7 @@ def exact_goal_costs(
     planner is the native one, else one ``solve`` per goal."""
     planner = _default_planner(planner)
     if getattr(planner, "name", "") == "native":
-        from antplan.planning.native import solve_many_tasks
+        from antplan.domains.blockworld.planners.native import solve_many_tasks
 
         costs = np.asarray(solve_many_tasks(env, state, list(goals)), dtype=np.int64)
         if (costs < 0).any():

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from antplan.anticipation.cost import task_probabilities
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action, Planner
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.planning.base import Action, Planner
 from antplan.planning.simulate import simulate
 
 

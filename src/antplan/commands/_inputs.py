@@ -5,13 +5,13 @@ from __future__ import annotations
 import os
 from typing import TYPE_CHECKING
 
-from antplan.errors import AntplanError
-from antplan.io import load_with, read_json
+from antplan.core.errors import AntplanError
+from antplan.core.io import load_with, read_json
 
 if TYPE_CHECKING:
+    from antplan.core.types import Action
     from antplan.domains.blockworld.tasks import Task
     from antplan.domains.blockworld.world import Env, State
-    from antplan.planning.base import Action
 
 
 def load_env(path: str | os.PathLike) -> Env:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 
 def add_parallel_options(p: argparse.ArgumentParser, what: str) -> None:

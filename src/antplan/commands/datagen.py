@@ -75,11 +75,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import load_with
     from antplan.domains.blockworld.config import WorldConfig
-    from antplan.errors import AntplanError
     from antplan.experiments import datagen as dg
     from antplan.experiments.execution import default_workers, run_shards
-    from antplan.io import load_with
 
     seeds = dg.parse_range(args.envs)
     if args.states < 1:

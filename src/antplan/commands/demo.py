@@ -62,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _check_output(out: Path) -> None:
-    from antplan.errors import AntplanError
+    from antplan.core.errors import AntplanError
 
     if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / MARKER).is_file())):
         raise AntplanError(f"{out}: exists and is not an empty folder or an earlier antplan demo")
@@ -83,10 +83,10 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from antplan.commands.env import describe
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import _UMASK, write_json_atomic
     from antplan.domains.blockworld import generate
     from antplan.domains.blockworld.render import Panel, render_png, render_sequence
-    from antplan.errors import AntplanError
-    from antplan.io import _UMASK, write_json_atomic
     from antplan.planning import get_planner
     from antplan.planning.simulate import validate
 

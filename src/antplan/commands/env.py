@@ -104,9 +104,9 @@ def describe(env) -> str:
 
 
 def run_new(args: argparse.Namespace) -> int:
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import load_with, write_json_atomic
     from antplan.domains.blockworld import WorldConfig, generate
-    from antplan.errors import AntplanError
-    from antplan.io import load_with, write_json_atomic
 
     if args.seed < 0:
         raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
@@ -119,8 +119,8 @@ def run_new(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     from antplan.commands._inputs import load_env, load_plan, load_state
+    from antplan.core.errors import AntplanError
     from antplan.domains.blockworld.render import render_png
-    from antplan.errors import AntplanError
 
     env = load_env(args.env)
     state = load_state(env, args.state)

@@ -104,10 +104,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from antplan.core.io import load_with
     from antplan.domains.blockworld.config import WorldConfig
     from antplan.experiments.datagen import parse_range, resolve_planner
     from antplan.experiments.evaluate import ExperimentConfig, file_sha256
-    from antplan.io import load_with
 
     seeds = parse_range(args.envs)
     names = tuple(p.strip() for p in args.planners.split(",") if p.strip())

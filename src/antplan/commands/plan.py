@@ -75,7 +75,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def planner_options(args: argparse.Namespace, name: str) -> dict:
     """The planner options given on the command line, checked against the planner."""
-    from antplan.errors import AntplanError
+    from antplan.core.errors import AntplanError
 
     options: dict = {}
     if args.time_limit is not None:
@@ -96,8 +96,8 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from antplan.commands._inputs import load_env, load_state, task_arg
-    from antplan.errors import AntplanError
-    from antplan.io import write_json_atomic
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import write_json_atomic
     from antplan.planning import default_planner_name, get_planner
     from antplan.planning.simulate import validate
 

@@ -24,11 +24,11 @@ import numpy as np
 
 from antplan import __version__
 from antplan.anticipation import labels
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path
 from antplan.domains.blockworld.config import WorldConfig
 from antplan.domains.blockworld.generate import generate
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.io import atomic_path
 
 #: Disjoint environment-seed ranges of the three splits (``stop`` exclusive, None = open).
 SPLITS: dict[str, tuple[int, int | None]] = {
@@ -169,10 +169,10 @@ def resolve_planner(name: str | None) -> str:
 
         if _native_cost_matrix() is None:
             try:
-                from antplan.planning.native import native_module
+                from antplan.domains.blockworld.planners.native import native_module
 
                 native_module()
-                why = "antplan.planning.native has no cost_matrix"
+                why = "antplan.domains.blockworld.planners.native has no cost_matrix"
             except (ImportError, AntplanError) as exc:
                 why = str(exc)
             raise AntplanError(f"--planner native: not available ({why}); or use --planner python")

@@ -26,14 +26,14 @@ from typing import Any
 import numpy as np
 
 from antplan import __version__
-from antplan.anticipation.goals import MAX_CANDIDATES
 from antplan.anticipation.planners import ORACLES, PLANNER_NAMES, make_planner
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path, read_json, write_json_atomic
 from antplan.domains.blockworld.config import WorldConfig
 from antplan.domains.blockworld.generate import generate
+from antplan.domains.blockworld.goals import MAX_CANDIDATES
 from antplan.domains.blockworld.tasks import Task
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.io import atomic_path, read_json, write_json_atomic
 from antplan.planning.simulate import validate
 
 CONFIG = "config.json"

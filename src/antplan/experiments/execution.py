@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 
 def default_workers() -> int:

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from antplan.errors import AntplanError
-from antplan.io import atomic_path, write_json_atomic, write_text_atomic
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
 
 PAPER = {"myopic": 827.8, "ap": 785.1, "prep-myopic": 779.0, "prep-ap": 735.9}
 """The paper's Table I: average cost per task (32 environments x 100 sequences x 10 tasks)."""

@@ -19,8 +19,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from antplan.errors import AntplanError
-from antplan.io import write_json_atomic
+from antplan.core.errors import AntplanError
+from antplan.core.io import write_json_atomic
 
 ALL_PLANNERS = ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep")
 

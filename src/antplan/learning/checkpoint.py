@@ -15,9 +15,9 @@ from typing import Any
 
 import torch
 
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path
 from antplan.domains.blockworld.graph import FEATURE_SCHEMA_VERSION
-from antplan.errors import AntplanError
-from antplan.io import atomic_path
 from antplan.learning.model import AntModel, ModelConfig
 
 FORMAT = "antplan.checkpoint"

@@ -27,9 +27,9 @@ import torch
 from torch_geometric.data import Data
 
 from antplan.anticipation.labels import EnvLabels, dataset_shards, read_shard
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path
 from antplan.domains.blockworld import graph as bw_graph
-from antplan.errors import AntplanError
-from antplan.io import atomic_path
 
 CACHE_VERSION = 1
 """Layout of the cache file itself (independent of the feature schema)."""

@@ -24,7 +24,7 @@ import torch.nn.functional as F
 from torch import nn
 from torch_geometric.nn import SAGEConv, global_mean_pool
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 NEGATIVE_SLOPE = 0.01
 """LeakyReLU slope (PyTorch's default)."""

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from antplan.errors import AntplanError
-from antplan.io import atomic_path, write_json_atomic, write_text_atomic
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
 from antplan.learning.checkpoint import save_checkpoint
 from antplan.learning.dataset import GraphSet, load_graphs
 from antplan.learning.metrics import quality_report

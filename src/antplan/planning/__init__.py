@@ -1,14 +1,19 @@
-"""Planning: goals, plan results, the Planner protocol and its backends."""
+"""Planning: Fast Downward, the simulator, the backend registry and capability dispatch."""
 
-from antplan.planning.base import Goal, Planner, PlanningEnv, PlanResult, Status
+from antplan.core.types import Capability, Goal, Planner, PlanningEnv, PlanResult, Status
+from antplan.planning.base import cost_matrix, solve_checked, solve_many
 from antplan.planning.registry import default_planner_name, get_planner
 
 __all__ = [
+    "Capability",
     "Goal",
     "PlanResult",
     "Planner",
     "PlanningEnv",
     "Status",
+    "cost_matrix",
     "default_planner_name",
     "get_planner",
+    "solve_checked",
+    "solve_many",
 ]

@@ -1,114 +1,73 @@
-"""Goals, plan results and the :class:`Planner` protocol every backend implements.
+"""Asking a planner for a capability, with a plain loop where it lacks one.
 
-The interfaces are domain-neutral: a goal is a conjunction of ground PDDL atoms, an action is a
-ground PDDL action ``(name, arg, ...)``, and an environment is anything that implements
-:class:`PlanningEnv` (writes its PDDL, applies actions, checks goals). The blockworld
-:class:`~antplan.domains.blockworld.world.Env` is the first such environment.
+Callers never check a planner's name: :func:`solve_many` and :func:`cost_matrix` use the
+planner's batch method when its :attr:`~antplan.core.types.Planner.capabilities` say it has
+one, and otherwise call ``solve`` once per problem. Either way the answer is the same int64
+array of optimal costs, -1 where a goal is unsolvable.
 """
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
 
-from antplan.errors import AntplanError
+import numpy as np
 
-Action = tuple[str, ...]
-"""A ground PDDL action, lower case: ``("pick", "a", "red_0", "red")``."""
-
-Atom = tuple[str, ...]
-"""A ground PDDL atom: ``("in-region", "a", "red")``."""
+from antplan.core.errors import AntplanError
+from antplan.core.types import Capability, Goal, Planner, PlanningEnv, PlanResult, Status
 
 
-@dataclass(frozen=True)
-class Goal:
-    """A conjunction of ground atoms that must all hold in the end state (order-free)."""
-
-    atoms: tuple[Atom, ...]
-
-    def __post_init__(self) -> None:
-        atoms = tuple(sorted({tuple(a) for a in self.atoms}))
-        if not atoms:
-            raise AntplanError("goal: needs at least one atom")
-        for atom in atoms:
-            if len(atom) < 1 or not all(isinstance(t, str) and t for t in atom):
-                raise AntplanError(f"goal: malformed atom {atom!r}")
-        object.__setattr__(self, "atoms", atoms)
-
-    def __str__(self) -> str:
-        return " ".join("(" + " ".join(a) + ")" for a in self.atoms)
+def has(planner: Planner, capability: Capability) -> bool:
+    """Whether ``planner`` declares ``capability``."""
+    return capability in getattr(planner, "capabilities", Capability.SOLVE)
 
 
-class Status(enum.Enum):
-    """How a planner call ended."""
-
-    SOLVED = "solved"
-    UNSOLVABLE = "unsolvable"
-    TIMEOUT = "timeout"
-    OUT_OF_MEMORY = "out-of-memory"
-    UNSUPPORTED = "unsupported"
-    ERROR = "error"
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """The outcome of one planner call: a plan and its cost when ``status`` is SOLVED."""
-
-    status: Status
-    cost: int | None = None
-    actions: tuple[Action, ...] = ()
-    stats: dict[str, Any] = field(default_factory=dict, compare=False)
-
-    @property
-    def solved(self) -> bool:
-        return self.status is Status.SOLVED
-
-    def to_json(self, planner: str, seconds: float) -> dict:
-        """The ``antplan plan --json`` record."""
-        return {
-            "status": self.status.value,
-            "cost": self.cost,
-            "actions": [list(a) for a in self.actions],
-            "planner": planner,
-            "seconds": round(seconds, 6),
-        }
+def solve_checked(planner: Planner, env: PlanningEnv, state: Hashable, goal: Goal) -> PlanResult:
+    """``planner.solve``, raising :class:`AntplanError` unless the result is SOLVED."""
+    result = planner.solve(env, state, goal)
+    if not result.solved or result.cost is None:
+        raise AntplanError(
+            f"environment {getattr(env, 'seed', '?')}: planner {planner.name} returned "
+            f"{result.status.value} for goal {goal}"
+        )
+    return result
 
 
-@runtime_checkable
-class PlanningEnv(Protocol):
-    """What a domain's environment offers the planners (blockworld: ``Env``)."""
-
-    def pddl_domain(self) -> str:
-        """The PDDL domain text."""
-
-    def pddl_problem(self, state: Hashable, goal: Goal) -> str:
-        """The PDDL problem text for reaching ``goal`` from ``state``."""
-
-    def apply(self, state: Hashable, action: Action) -> tuple[Hashable, int]:
-        """The successor state and the action's cost; raises ``InvalidAction`` if inapplicable."""
-
-    def satisfies(self, state: Hashable, goal: Goal) -> bool:
-        """Whether every atom of ``goal`` holds in ``state``."""
+def _cost(planner: Planner, env: PlanningEnv, state: Hashable, goal: Goal) -> int:
+    result = planner.solve(env, state, goal)
+    if result.status is Status.UNSOLVABLE:
+        return -1
+    if not result.solved or result.cost is None:
+        message = result.stats.get("message", "")
+        raise AntplanError(
+            f"environment {getattr(env, 'seed', '?')}: planner {planner.name} returned "
+            f"{result.status.value} for goal {goal}" + (f" ({message})" if message else "")
+        )
+    return int(result.cost)
 
 
-@runtime_checkable
-class Planner(Protocol):
-    """An optimal planner: ``solve(env, state, goal) -> PlanResult``."""
-
-    name: str
-
-    def solve(self, env: PlanningEnv, state: Hashable, goal: Goal) -> PlanResult:
-        """Plan from ``state`` to a state satisfying ``goal``."""
-
-
-class InvalidAction(AntplanError):
-    """An action whose preconditions do not hold, or which names unknown objects."""
+def solve_many(
+    planner: Planner, env: PlanningEnv, state: Hashable, goals: Sequence[Goal]
+) -> np.ndarray:
+    """Optimal costs of every goal from ``state``: int64 ``(len(goals),)``, -1 if unsolvable."""
+    if has(planner, Capability.SOLVE_MANY):
+        return np.asarray(planner.solve_many(env, state, list(goals)), dtype=np.int64)
+    return np.array([_cost(planner, env, state, g) for g in goals], dtype=np.int64)
 
 
-def plan_cost(env: PlanningEnv, state: Hashable, actions: Sequence[Action]) -> int:
-    """Summed cost of ``actions`` from ``state`` (convenience over :mod:`simulate`)."""
-    from antplan.planning.simulate import simulate
-
-    return simulate(env, state, actions).cost
+def cost_matrix(
+    planner: Planner, env: PlanningEnv, states: Sequence[Hashable], goals: Sequence[Goal]
+) -> np.ndarray:
+    """Optimal costs of every goal from every state: int64 ``(N, G)``, -1 if unsolvable."""
+    states, goals = list(states), list(goals)
+    if has(planner, Capability.COST_MATRIX):
+        out = np.asarray(planner.cost_matrix(env, states, goals), dtype=np.int64)
+        if out.shape != (len(states), len(goals)):
+            raise AntplanError(
+                f"planner {planner.name}: cost_matrix returned shape {out.shape}, "
+                f"expected ({len(states)}, {len(goals)})"
+            )
+        return out
+    out = np.empty((len(states), len(goals)), dtype=np.int64)
+    for i, state in enumerate(states):
+        out[i] = solve_many(planner, env, state, goals)
+    return out

@@ -4,7 +4,7 @@ Each :meth:`FastDownward.solve` writes the environment's PDDL into its own tempo
 runs the ``fast-downward.py`` driver shipped in the ``up-fast-downward`` wheel as a separate
 process (Fast Downward is GPL-3.0; antplan only talks to it through files and exit codes). The
 plan file is parsed back into ground actions spelled as the environment spells its objects, and
-the driver's exit code becomes a :class:`~antplan.planning.base.Status`.
+the driver's exit code becomes a :class:`~antplan.core.types.Status`.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from collections.abc import Hashable
 from importlib import util as importlib_util
 from pathlib import Path
 
-from antplan.errors import AntplanError
-from antplan.planning.base import Action, Goal, PlanningEnv, PlanResult, Status
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action, Capability, Goal, PlanningEnv, PlanResult, Status
 
 DRIVER_ENV_VAR = "ANTPLAN_FAST_DOWNWARD"
 """Environment variable overriding the path of ``fast-downward.py``."""
@@ -116,6 +116,7 @@ class FastDownward:
     """
 
     name = "fd"
+    capabilities = Capability.SOLVE
 
     def __init__(
         self,

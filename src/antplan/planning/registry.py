@@ -1,8 +1,9 @@
-"""Planner backends by name: ``get_planner("fd" | "native" | "python", **options)``.
+"""Planner backends by name: ``get_planner("fd" | <a domain's backend>, domain=..., **options)``.
 
-``fd`` is Fast Downward (:mod:`antplan.planning.fast_downward`), ``native`` the C++ exact planner
-(:mod:`antplan.planning.native`) and ``python`` the pure-Python macro A* it is checked against
-(:mod:`antplan.planning.macro`). Backends are imported only when asked for.
+``fd`` (Fast Downward, :mod:`antplan.planning.fast_downward`) plans in every domain, from its
+PDDL. A domain adds its own exact backends (:meth:`~antplan.core.domain.Domain.planners`; the
+blockworld's ``native`` C++ planner and its ``python`` reference). Backends are imported only
+when asked for.
 """
 
 from __future__ import annotations
@@ -12,44 +13,49 @@ import inspect
 from collections.abc import Callable
 from functools import cache
 
-from antplan.errors import AntplanError
-from antplan.planning.base import Planner
+from antplan.core.domain import PlannerSpec
+from antplan.core.errors import AntplanError
+from antplan.core.types import Planner
+from antplan.domains import DEFAULT_DOMAIN, get_domain
 
-#: name -> (module, class, one-line description)
-PLANNERS: dict[str, tuple[str, str, str]] = {
-    "fd": ("antplan.planning.fast_downward", "FastDownward", "Fast Downward, A* (subprocess)"),
-    "native": ("antplan.planning.native", "NativePlanner", "C++ exact macro A* (extension)"),
-    "python": ("antplan.planning.macro", "MacroPlanner", "pure-Python macro A* (reference)"),
-}
+FAST_DOWNWARD = PlannerSpec(
+    "antplan.planning.fast_downward", "FastDownward", "Fast Downward, A* (subprocess)"
+)
 
 
-def _factory(name: str) -> Callable[..., Planner]:
-    if name not in PLANNERS:
-        raise AntplanError(f"unknown planner '{name}' (known: {', '.join(PLANNERS)})")
-    module_name, cls_name, _ = PLANNERS[name]
+def planner_specs(domain: str = DEFAULT_DOMAIN) -> dict[str, PlannerSpec]:
+    """Every backend of ``domain``: its own, then ``fd``."""
+    return {**get_domain(domain).planners(), "fd": FAST_DOWNWARD}
+
+
+def _factory(name: str, domain: str) -> Callable[..., Planner]:
+    specs = planner_specs(domain)
+    if name not in specs:
+        raise AntplanError(f"unknown planner backend '{name}' (known: {', '.join(specs)})")
+    spec = specs[name]
     try:
-        module = importlib.import_module(module_name)
+        module = importlib.import_module(spec.module)
     except ImportError as exc:
-        raise AntplanError(f"planner '{name}' is not available: {exc}") from None
+        raise AntplanError(f"planner backend '{name}' is not available: {exc}") from None
     try:
-        return getattr(module, cls_name)
+        return getattr(module, spec.cls)
     except AttributeError:
-        raise AntplanError(f"planner '{name}': {module_name} has no {cls_name}") from None
+        raise AntplanError(f"planner backend '{name}': {spec.module} has no {spec.cls}") from None
 
 
-def get_planner(name: str | None = None, **options) -> Planner:
+def get_planner(name: str | None = None, domain: str = DEFAULT_DOMAIN, **options) -> Planner:
     """A planner instance by name (default :func:`default_planner_name`) with backend options.
 
-    ``fd`` takes ``search=``, ``time_limit=``, ``memory_limit_mb=``, ``keep_pddl=``. An unknown
+    ``fd`` takes ``search``, ``time_limit``, ``memory_limit_mb``, ``keep_pddl``. An unknown
     name, a missing backend or an option the backend does not take raises :class:`AntplanError`.
     """
-    name = default_planner_name() if name is None else name
-    factory = _factory(name)
+    name = default_planner_name(domain) if name is None else name
+    factory = _factory(name, domain)
     _check_options(name, factory, options)
     try:
         return factory(**options)
     except TypeError as exc:
-        raise AntplanError(f"planner '{name}': {exc}") from None
+        raise AntplanError(f"planner backend '{name}': {exc}") from None
 
 
 def _check_options(name: str, factory: Callable[..., Planner], options: dict) -> None:
@@ -63,16 +69,18 @@ def _check_options(name: str, factory: Callable[..., Planner], options: dict) ->
     for key in options:
         if key not in takes:
             raise AntplanError(
-                f"planner '{name}' does not take option '{key}'"
+                f"planner backend '{name}' does not take option '{key}'"
                 f" (it takes: {', '.join(takes) or 'none'})"
             )
 
 
 @cache
-def default_planner_name() -> str:
-    """``native`` when the C++ extension imports and constructs, else ``fd``."""
-    try:
-        _factory("native")()
-    except Exception:  # noqa: BLE001 - any failure of the optional backend means "use fd"
-        return "fd"
-    return "native"
+def default_planner_name(domain: str = DEFAULT_DOMAIN) -> str:
+    """The domain's first backend that imports and constructs, else ``fd``."""
+    for name in get_domain(domain).planners():
+        try:
+            _factory(name, domain)()
+        except Exception:  # noqa: BLE001 - any failure of an optional backend means "try the next"
+            continue
+        return name
+    return "fd"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 
-from antplan.planning.base import Action, Goal, InvalidAction, PlanningEnv
+from antplan.core.types import Action, Goal, InvalidAction, PlanningEnv
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import Env, Task, WorldConfig, generate
 from antplan.domains.blockworld.config import EXTRA_COLOURS
 from antplan.domains.blockworld.motion import segments_hit_rects
 from antplan.domains.blockworld.world import START
-from antplan.errors import AntplanError
 from antplan.planning.simulate import validate
 
 SEEDS = range(50)

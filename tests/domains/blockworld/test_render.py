@@ -4,9 +4,9 @@ import struct
 
 import pytest
 
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import State
 from antplan.domains.blockworld.render import Panel, draw_scene, render_png, render_sequence
-from antplan.errors import AntplanError
 
 
 def png_size(path):

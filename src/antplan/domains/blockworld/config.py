@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 #: Region colours besides red and blue, from which the remaining coloured regions are drawn.
 EXTRA_COLOURS = ("green", "yellow", "purple", "orange")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld.config import EXTRA_COLOURS, WorldConfig
 from antplan.domains.blockworld.motion import Unreachable, metric_costs, roadmap_distances
 from antplan.domains.blockworld.tasks import task_distribution
 from antplan.domains.blockworld.world import Block, Env, Location, Region, State
-from antplan.errors import AntplanError
 
 MAX_ATTEMPTS = 50
 MARGIN = 15.0

@@ -85,7 +85,7 @@ class _Layout:
 
 def _layout(env: Env, robot: bool) -> _Layout:
     key = ("graph-layout", FEATURE_SCHEMA_VERSION, robot)
-    cached = env._cache.get(key)
+    cached = env.memo.get(key)
     if cached is not None:
         return cached
     size = float(env.config.size)
@@ -126,7 +126,7 @@ def _layout(env: Env, robot: bool) -> _Layout:
         place_xy=place_xy.astype(np.float32),
         static_edges=np.array([src, dst], dtype=np.int64),
     )
-    env._cache[key] = layout
+    env.memo[key] = layout
     return layout
 
 

@@ -18,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 
 class Unreachable(AntplanError):

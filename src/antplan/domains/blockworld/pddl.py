@@ -10,8 +10,8 @@ from __future__ import annotations
 from functools import cache
 from importlib import resources
 
+from antplan.core.types import Goal
 from antplan.domains.blockworld.world import Env, State
-from antplan.planning.base import Goal
 
 _PICK_PLACE = "(increase (total-cost) 100)"
 

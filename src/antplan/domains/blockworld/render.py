@@ -11,25 +11,16 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 
+from antplan.core.domain import Panel
+from antplan.core.errors import AntplanError
+from antplan.core.io import atomic_path
+from antplan.core.types import Action, InvalidAction
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.io import atomic_path
-from antplan.planning.base import Action, InvalidAction
 
 EMPTY_MOVE = "#777777"
 """Colour of moves with an empty hand (drawn dashed)."""
 ROBOT = "#111111"
-
-
-@dataclass(frozen=True)
-class Panel:
-    """One scene of a :func:`render_sequence` figure: a state, an optional plan from it, a title."""
-
-    state: State
-    actions: Sequence[Action] = ()
-    title: str = ""
 
 
 def _darker(rgba, f: float = 0.6):

@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from antplan.errors import AntplanError
-from antplan.planning.base import Goal
+from antplan.core.errors import AntplanError
+from antplan.core.types import Goal
 
 if TYPE_CHECKING:
     from antplan.domains.blockworld.world import Env
@@ -62,7 +62,7 @@ class Task:
     @classmethod
     def from_json(cls, data: dict) -> Task:
         """Inverse of :meth:`to_json`; errors name the offending field."""
-        from antplan.io import Fields
+        from antplan.core.io import Fields
 
         f = Fields(data)
         f.check_schema(TASK_SCHEMA, TASK_VERSION)

@@ -8,19 +8,23 @@ inequality exact). A :class:`State` stores indices, so it is small, hashable and
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
+from antplan.core.domain import Column, Waypoint
+from antplan.core.errors import AntplanError
+from antplan.core.io import Fields
+from antplan.core.types import Action, Goal, InvalidAction
 from antplan.domains.blockworld.config import RGBA, WorldConfig
-from antplan.errors import AntplanError
-from antplan.io import Fields
-from antplan.planning.base import Action, Goal, InvalidAction
 
 ENV_SCHEMA, ENV_VERSION = "antplan.blockworld.env", 1
 STATE_SCHEMA, STATE_VERSION = "antplan.blockworld.state", 1
+_STATE_TAG = 0x5747E5
+"""Mixed into the seed of :meth:`Env.sample_states` (keeps its stream apart from others)."""
 START = "start"
 """Name of the robot's start place (never a location: nothing can be put there)."""
 
@@ -77,7 +81,9 @@ class Env:
     initial_state: State
     tasks: tuple = ()
     """The task distribution: ``((Task, probability), ...)``."""
-    _cache: dict = field(default_factory=dict, repr=False)
+    memo: dict = field(default_factory=dict, repr=False)
+    """Derived data that planners compile once per environment (keyed by the planner)."""
+    domain: ClassVar[str] = "blockworld"
 
     # -- names and indices -------------------------------------------------------------------
     @property
@@ -278,14 +284,6 @@ class Env:
                 f"state: blocks {' and '.join(names)} are both at {self.place_names[dup]}"
             )
 
-    def occupant(self, state: State) -> np.ndarray:
-        """Block index at every location (``-1`` where free)."""
-        occ = np.full(self.n_locations, -1, dtype=np.int64)
-        for i, loc in enumerate(state.blocks):
-            if loc >= 0:
-                occ[loc] = i
-        return occ
-
     def state_to_json(self, state: State) -> dict:
         return {
             "schema": STATE_SCHEMA,
@@ -329,6 +327,82 @@ class Env:
         """A uniformly random injective placement of the blocks; the robot at ``robot`` or start."""
         locs = rng.permutation(self.n_locations)[: len(self.blocks)]
         return State(tuple(int(x) for x in locs), self.start_place if robot is None else robot)
+
+    def sample_states(self, n: int) -> list[State]:
+        """N random states to label (paper V-B): a uniformly random injective placement of the
+        blocks, the hand empty and the robot at the location of a uniformly random block.
+
+        After any task the robot stands where it placed the last block, so states the
+        anticipatory cost is evaluated at (end states of tasks) look like this. State ``i`` is
+        row ``i`` of an (N, L + 1) uniform matrix from a stream seeded by ``seed`` alone: the
+        rank order of its first L entries is a uniform permutation of the locations (the first B
+        hold the blocks), the last entry picks the robot's block. So state ``i`` depends on
+        ``(seed, i)`` only, not on N, the order of the work or the worker.
+        """
+        n_loc, n_blocks = self.n_locations, len(self.blocks)
+        rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), _STATE_TAG]))
+        u = rng.random((n, n_loc + 1))
+        blocks = np.argsort(u[:, :n_loc], axis=1, kind="stable")[:, :n_blocks]
+        pick = np.minimum((u[:, n_loc] * n_blocks).astype(np.int64), n_blocks - 1)
+        robot = blocks[np.arange(n), pick]
+        return [
+            State(tuple(row), r, -1)
+            for row, r in zip(blocks.tolist(), robot.tolist(), strict=True)
+        ]
+
+    # -- Alg. 1 candidates and preparation waypoints ----------------------------------------
+    def alternate_goal_states(
+        self, state: State, task, plan: Sequence[Action], end: State, limit: int
+    ) -> list[State]:
+        """G_tau of Alg. 1 (:mod:`antplan.domains.blockworld.goals`)."""
+        from antplan.domains.blockworld.goals import alternate_goal_states, manipulated_blocks
+
+        moved = manipulated_blocks(self, plan)
+        return alternate_goal_states(self, state, task, end, moved, limit)
+
+    def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
+        """The state after every ``place`` along ``plan`` (hand empty), with the cost so far."""
+        out, cost = [], 0
+        for i, action in enumerate(plan):
+            state, c = self.apply(state, tuple(action))
+            cost += c
+            if action[0].lower() == "place":
+                out.append(Waypoint(state, cost, i + 1))
+        return out
+
+    # -- shard columns ------------------------------------------------------------------------
+    def state_columns(self) -> tuple[Column, ...]:
+        """``blocks`` (location of every block, -1 while held) and ``robot`` (place index)."""
+        return (Column("blocks", "list<int16>", len(self.blocks)), Column("robot", "int16"))
+
+    def encode_states(self, states: Sequence[State]) -> dict[str, np.ndarray]:
+        n = len(states)
+        blocks = np.array([s.blocks for s in states], dtype=np.int16).reshape(n, len(self.blocks))
+        return {"blocks": blocks, "robot": np.array([s.robot for s in states], dtype=np.int16)}
+
+    def decode_states(self, columns: Mapping[str, np.ndarray]) -> list[State]:
+        blocks, robot = columns["blocks"], columns["robot"]
+        states = []
+        for i in range(len(robot)):
+            locs = tuple(int(x) for x in blocks[i])
+            held = locs.index(-1) if -1 in locs else -1
+            state = State(locs, int(robot[i]), held)
+            try:
+                self.check_state(state)
+            except AntplanError as exc:
+                raise AntplanError(f"row {i}: {exc}") from None
+            states.append(state)
+        return states
+
+    def describe(self) -> str:
+        """A one-line summary of the environment."""
+        n_white = sum(b.colour == "white" for b in self.blocks)
+        names = [r.name for r in self.regions]
+        return (
+            f"environment {self.seed}: {len(self.regions)} regions ({', '.join(names)}),"
+            f" {self.n_locations} locations, {len(self.blocks)} blocks ({n_white} white),"
+            f" {len(self.obstacles)} obstacles, {len(self.tasks)} tasks"
+        )
 
     # -- serialisation ----------------------------------------------------------------------
     def to_json(self) -> dict:
@@ -487,6 +561,3 @@ def _cost_matrix(rows: list, n: int) -> np.ndarray:
         raise AntplanError("field 'move_cost': violates the triangle inequality")
     return m
 
-
-def block_names(env: Env, indices: Iterable[int]) -> list[str]:
-    return [env.blocks[i].name for i in indices]

@@ -25,9 +25,9 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
+from antplan.core.types import Action
 from antplan.domains.blockworld.tasks import Task
 from antplan.domains.blockworld.world import Env, State
-from antplan.planning.base import Action
 
 MAX_CANDIDATES = 5000
 """Most alternate goal states kept per decision (see the module docstring)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -10,7 +11,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from antplan.errors import AntplanError
+from antplan.core.errors import AntplanError
 
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
@@ -48,7 +49,7 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
 
 
 def write_json_atomic(path: str | os.PathLike, obj: Any) -> None:
-    """Write ``obj`` as indented, key-ordered JSON, atomically (same object, same bytes)."""
+    """Write ``obj`` as indented JSON in its own key order, atomically (same object, same bytes)."""
     write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
@@ -122,3 +123,24 @@ def _kind(value: Any) -> str:
     return {dict: "object", list: "array", str: "string", bool: "boolean"}.get(
         type(value), type(value).__name__
     )
+
+
+SHARDS = "shards"
+"""The folder of per-environment shards inside a data set or results folder."""
+
+
+def shard_path(folder: str | os.PathLike, seed: int) -> Path:
+    """``folder/shards/env-<seed:06d>.parquet``: where environment ``seed``'s shard lives."""
+    return Path(folder) / SHARDS / f"env-{int(seed):06d}.parquet"
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """SHA-256 of a file's bytes (hex); an unreadable file raises :class:`AntplanError`."""
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+    except OSError as exc:
+        raise AntplanError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    return h.hexdigest()

@@ -12,7 +12,7 @@ functions are the inner loops of the anticipatory cost V_AP (paper Eq. 3):
 They release the GIL and may split the work over ``threads`` C++ threads. ``states`` is a
 sequence of :class:`State` or, faster, an ``(N, n_blocks)`` integer array of block locations
 (``-1`` marks the held block) with ``robot=`` a place index or an ``(N,)`` array (default: the
-start place). The compiled environment and goals are cached in ``env._cache``.
+start place). The compiled environment and goals are cached in ``env.memo``.
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from antplan.core.errors import AntplanError
+from antplan.core.types import Capability, Goal, PlanResult, Status
+from antplan.domains.blockworld.planners.macro import expand_macros
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.planning.base import Goal, PlanResult, Status
-from antplan.planning.macro import expand_macros
 
 REBUILD_HINT = (
     "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
@@ -59,8 +59,8 @@ def native_module():
 
 
 def compile_env(env: Env):
-    """The environment compiled for the C++ planner (validated; cached in ``env._cache``)."""
-    prob = env._cache.get(_PROBLEM_KEY)
+    """The environment compiled for the C++ planner (validated; cached in ``env.memo``)."""
+    prob = env.memo.get(_PROBLEM_KEY)
     if prob is not None:
         return prob
     mod = native_module()
@@ -90,7 +90,7 @@ def compile_env(env: Env):
         )
     except (ValueError, TypeError) as exc:
         raise AntplanError(f"environment {env.seed}: {exc}") from None
-    env._cache[_PROBLEM_KEY] = prob
+    env.memo[_PROBLEM_KEY] = prob
     return prob
 
 
@@ -116,7 +116,7 @@ def compile_goal(env: Env, goal: Goal):
     """The goal compiled for the C++ planner (checked with ``env.check_goal``; cached)."""
     if not isinstance(goal, Goal):
         raise AntplanError(f"goal: expected a Goal, got {type(goal).__name__}")
-    goals = env._cache.setdefault(_GOALS_KEY, {})
+    goals = env.memo.setdefault(_GOALS_KEY, {})
     handle = goals.get(goal)
     if handle is None:
         prob = compile_env(env)
@@ -228,9 +228,10 @@ def solve_many_states(
 
 
 class NativePlanner:
-    """The C++ exact planner behind the :class:`~antplan.planning.base.Planner` protocol."""
+    """The C++ exact planner behind the :class:`~antplan.core.types.Planner` protocol."""
 
     name = "native"
+    capabilities = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
 
     def __init__(self, max_nodes: int | None = None):
         mod = native_module()
@@ -276,6 +277,9 @@ class NativePlanner:
             raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
         return int(cost)
 
+    def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
+        """Optimal costs of ``goals`` from ``state``, int64 (-1 where unsolvable)."""
+        return solve_many_tasks(env, state, goals)
+
     cost_matrix = staticmethod(cost_matrix)
-    solve_many_tasks = staticmethod(solve_many_tasks)
     solve_many_states = staticmethod(solve_many_states)

@@ -4,8 +4,8 @@ import itertools
 
 import numpy as np
 
-from antplan.anticipation.goals import alternate_goal_states, manipulated_blocks
 from antplan.domains.blockworld import State, generate
+from antplan.domains.blockworld.goals import alternate_goal_states, manipulated_blocks
 from antplan.planning.simulate import validate
 
 

@@ -7,10 +7,10 @@ Random malformed inputs must raise a Python exception; a crash fails the calling
 import numpy as np
 
 from antplan import _native as N
+from antplan.core.errors import AntplanError
+from antplan.core.types import Goal
 from antplan.domains.blockworld import State, generate
-from antplan.errors import AntplanError
-from antplan.planning.base import Goal
-from antplan.planning.native import NativePlanner, compile_env, cost_matrix
+from antplan.domains.blockworld.planners.native import NativePlanner, compile_env, cost_matrix
 
 rng = np.random.default_rng(int(__import__("sys").argv[1]))
 OK = (ValueError, TypeError, OverflowError, AntplanError, IndexError)

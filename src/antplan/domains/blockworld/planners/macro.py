@@ -19,9 +19,9 @@ import itertools
 import time
 from collections.abc import Sequence
 
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action, Capability, Goal, PlanResult, Status
 from antplan.domains.blockworld.world import Env, State
-from antplan.errors import AntplanError
-from antplan.planning.base import Action, Goal, PlanResult, Status
 
 Macro = tuple[int, int]
 """One macro step ``(from, to)``: pick the block at location ``from`` and place it at ``to``;
@@ -48,15 +48,15 @@ def goal_targets(env: Env, goal: Goal) -> tuple[dict[int, frozenset[int]], bool]
 
 
 def _names(env: Env) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
-    """Place names, region name of every location, block names (cached in ``env._cache``)."""
-    names = env._cache.get("macro.names")
+    """Place names, region name of every location, block names (cached in ``env.memo``)."""
+    names = env.memo.get("macro.names")
     if names is None:
         names = (
             env.place_names,
             tuple(env.regions[loc.region].name for loc in env.locations),
             tuple(b.name for b in env.blocks),
         )
-        env._cache["macro.names"] = names
+        env.memo["macro.names"] = names
     return names
 
 
@@ -92,6 +92,7 @@ class MacroPlanner:
     """
 
     name = "python"
+    capabilities = Capability.SOLVE
 
     def __init__(self, heuristic: bool = True):
         self.heuristic = bool(heuristic)

@@ -6,10 +6,10 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from antplan.core.types import Goal, Status
 from antplan.domains.blockworld import State, generate
-from antplan.planning.base import Goal, Status
+from antplan.domains.blockworld.planners.macro import MacroPlanner, expand_macros, goal_targets
 from antplan.planning.fast_downward import FastDownward
-from antplan.planning.macro import MacroPlanner, expand_macros, goal_targets
 from antplan.planning.simulate import validate
 
 

@@ -16,17 +16,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from antplan.core.errors import AntplanError
+from antplan.core.types import Goal, Status
 from antplan.domains.blockworld import Block, State, WorldConfig, generate
-from antplan.errors import AntplanError
-from antplan.planning.base import Goal, Status
-from antplan.planning.fast_downward import LMCUT, FastDownward
-from antplan.planning.macro import MacroPlanner
-from antplan.planning.native import (
+from antplan.domains.blockworld.planners.macro import MacroPlanner
+from antplan.domains.blockworld.planners.native import (
     NativePlanner,
     cost_matrix,
     solve_many_states,
     solve_many_tasks,
 )
+from antplan.planning.fast_downward import LMCUT, FastDownward
 from antplan.planning.simulate import validate
 
 KINDS = ("task", "task", "full", "exact", "near")
@@ -184,7 +184,7 @@ def test_unsolvable_when_no_location_is_free():
     env = generate(2)
     n_loc = env.n_locations
     extra = tuple(Block(f"Z{i}", "white") for i in range(n_loc - len(env.blocks)))
-    full = dataclasses.replace(env, blocks=env.blocks + extra, _cache={})
+    full = dataclasses.replace(env, blocks=env.blocks + extra, memo={})
     state = State(tuple(range(n_loc)), full.start_place)
     goal = full.state_goal(
         {full.blocks[0].name: full.place_names[1], full.blocks[1].name: full.place_names[0]}

@@ -1,0 +1,192 @@
+"""The :class:`Domain` protocol: what a world supplies so that every stage can run on it.
+
+A domain has two halves. The :class:`Domain` object (one per domain, found by name through
+:func:`antplan.domains.get_domain`) makes environments and knows the things that do not belong
+to one environment: its world configuration, task syntax, planners, graph encoding and pictures.
+An :class:`Env` (one generated world) carries everything that needs the world's data: the task
+distribution, the simulator, PDDL, exact-state goals, Alg. 1 candidates, waypoints for
+preparation and the shard encoding of its states.
+
+States and tasks are opaque to the core: a state is any hashable value an env accepts, a task is
+anything with ``goal() -> Goal`` and ``str()`` (its compact, parseable form). The blockworld
+(:mod:`antplan.domains.blockworld`) is the first implementation; ``tests/contract/`` runs every
+registered domain through this protocol.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from antplan.core.types import Action, Goal, PlanningEnv
+
+State = Hashable
+"""A state of some domain: hashable, compared by value."""
+
+
+@runtime_checkable
+class Task(Protocol):
+    """A task of some domain: hashable, ``str(task)`` is its compact form."""
+
+    def goal(self) -> Goal:
+        """The PDDL-level goal the task asks for."""
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A state along a plan where preparation may stop: reached after ``n_actions`` actions
+    that cost ``cost`` in all."""
+
+    state: State
+    cost: int
+    n_actions: int
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One scene of a picture of several: a state, an optional plan from it, a title."""
+
+    state: State
+    actions: Sequence[Action] = ()
+    title: str = ""
+
+
+@dataclass(frozen=True)
+class Column:
+    """One shard column of a domain's states: ``kind`` is ``int16`` (a scalar per state) or
+    ``list<int16>`` (a fixed number of entries per state, ``width`` of them)."""
+
+    name: str
+    kind: str
+    width: int = 1
+
+
+@runtime_checkable
+class Env(PlanningEnv, Protocol):
+    """One generated world of a domain (immutable after generation)."""
+
+    domain: str
+    """The registered name of the domain the env belongs to."""
+    seed: int
+    initial_state: State
+    tasks: tuple[tuple[Task, float], ...]
+    """The task distribution: ``((task, P(task)), ...)``, probabilities summing to one."""
+
+    # -- JSON ------------------------------------------------------------------------------
+    def to_json(self) -> dict:
+        """The env as a versioned JSON document (``antplan.<domain>.env``)."""
+
+    def state_to_json(self, state: State) -> dict:
+        """A state as a versioned JSON document."""
+
+    def state_from_json(self, data: dict) -> State:
+        """Inverse of :meth:`state_to_json`, checked; errors name the field."""
+
+    def check_state(self, state: State) -> None:
+        """Raise ``AntplanError`` unless ``state`` is a valid state of this env."""
+
+    def check_task(self, task: Task) -> None:
+        """Raise ``AntplanError`` for unknown names or a task no state can satisfy."""
+
+    def describe(self) -> str:
+        """A one-line summary for the command line."""
+
+    # -- states ----------------------------------------------------------------------------
+    def random_state(self, rng: np.random.Generator) -> State:
+        """A random start state of a task sequence (the evaluation's starts)."""
+
+    def sample_states(self, n: int) -> list[State]:
+        """``n`` states to label (datagen); state ``i`` depends on ``(seed, i)`` only."""
+
+    # -- goals and candidates --------------------------------------------------------------
+    def state_goal(self, state: State) -> Goal:
+        """The goal of reaching exactly ``state`` (what the domain calls exact)."""
+
+    def alternate_goal_states(
+        self, state: State, task: Task, plan: Sequence[Action], end: State, limit: int
+    ) -> list[State]:
+        """Alg. 1's G_tau: ``end`` (the plan's own end state) first, then up to ``limit - 1``
+        other states that satisfy ``task`` and differ only in what ``plan`` manipulated."""
+
+    def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
+        """The states along ``plan`` from ``state`` where preparation may stop."""
+
+    # -- shards ----------------------------------------------------------------------------
+    def state_columns(self) -> tuple[Column, ...]:
+        """The shard columns that hold a state of this env."""
+
+    def encode_states(self, states: Sequence[State]) -> dict[str, np.ndarray]:
+        """States as arrays, one per :meth:`state_columns` entry (``(N,)`` or ``(N, width)``)."""
+
+    def decode_states(self, columns: Mapping[str, np.ndarray]) -> list[State]:
+        """Inverse of :meth:`encode_states`, every state checked."""
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """A planner backend a domain offers: ``module.cls(**options)`` builds it."""
+
+    module: str
+    cls: str
+    description: str
+
+
+@runtime_checkable
+class GraphEncoder(Protocol):
+    """The state -> graph function of a domain (paper V-C), in batches.
+
+    ``state_graphs(env, states, robot)`` returns an object with ``x`` (float32
+    ``(B, n_nodes, F)``), ``static_edges`` (int64 ``(2, E_s)``, the same for every state of the
+    env), ``dynamic_edges`` (int64 ``(B, 2, E_d)``), ``n_nodes`` and ``graph(b) -> (x, edges)``.
+    """
+
+    feature_schema_version: int
+    n_features: int
+
+    def state_graph(self, env: Env, state: State, robot: bool = False) -> tuple[Any, Any]:
+        """One state's ``(x (n_nodes, F) float32, edge_index (2, E) int64)``."""
+
+    def state_graphs(self, env: Env, states: Sequence[State], robot: bool = False) -> Any:
+        """Many states of one env at once (see the class docstring)."""
+
+
+@runtime_checkable
+class Domain(Protocol):
+    """A registered domain: environment factory, encoders, planners and pictures."""
+
+    name: str
+    graph: GraphEncoder
+
+    def default_config(self) -> Any:
+        """The built-in world configuration."""
+
+    def config_from_json(self, data: dict) -> Any:
+        """A world configuration from JSON, checked; ``config.to_json()`` inverts it."""
+
+    def generate(self, seed: int, config: Any = None) -> Env:
+        """The env of ``seed`` under ``config`` (default: :meth:`default_config`)."""
+
+    def env_from_json(self, data: dict) -> Env:
+        """Inverse of ``Env.to_json``, checked; errors name the field."""
+
+    def parse_task(self, text: str) -> Task:
+        """A task from its compact form (``str(task)``)."""
+
+    def task_from_json(self, data: dict) -> Task:
+        """A task from its versioned JSON document."""
+
+    def planners(self) -> Mapping[str, PlannerSpec]:
+        """The domain's own planner backends (Fast Downward is always added by the core)."""
+
+    def render_png(
+        self, path: Any, env: Env, state: State, actions: Sequence[Action] = (), title: str = ""
+    ) -> None:
+        """A picture of ``state`` (and ``actions`` from it) written to ``path``."""
+
+    def render_sequence(
+        self, path: Any, env: Env, panels: Sequence[Panel], title: str | None = None
+    ) -> None:
+        """A row of panels (state and plan each) written to ``path``."""
