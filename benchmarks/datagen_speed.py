@@ -6,7 +6,7 @@ reference measured in the same run the bare planning rate of one core (``task_co
 environments in this process) with ``efficiency`` = per-core rate / bare rate (1.0 = no overhead).
 Target: wall_s <= 300 on a 2-core machine with the native planner. ``--scale 0.1`` runs a tenth.
 
-    python benchmarks/datagen_speed.py [--scale 1.0] [--workers 2] [--planner native]
+    python benchmarks/datagen_speed.py [--scale 1.0] [--workers 2] [--backend native]
 """
 
 from __future__ import annotations
@@ -21,23 +21,19 @@ import time
 from pathlib import Path
 
 
-def bare_rate(planner: str, n_envs: int = 3, states: int = 200) -> float:
+def bare_rate(backend: str, n_envs: int = 3, states: int = 200) -> float:
     """Plans per second of task_costs alone, one core, no I/O or process overhead."""
     from antplan.anticipation.cost import task_costs
-    from antplan.domains.blockworld import generate
-    from antplan.experiments.datagen import sample_states
+    from antplan.domains import get_domain
     from antplan.planning import get_planner
 
+    planner = get_planner(backend)
     plans, seconds = 0, 0.0
     for seed in range(5000, 5000 + n_envs):
-        env = generate(seed)
-        st = sample_states(env, states)
+        env = get_domain().generate(seed)
+        st = env.sample_states(states)
         t = time.perf_counter()
-        costs = (
-            task_costs(env, st)
-            if planner == "native"
-            else task_costs(env, st, get_planner(planner))
-        )
+        costs = task_costs(env, st, planner)
         seconds += time.perf_counter() - t
         plans += costs.size
     return plans / seconds
@@ -48,13 +44,13 @@ def main() -> int:
     ap.add_argument("--scale", type=float, default=1.0, help="fraction of the paper's environments")
     ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--planner", default=None, help="native (default when built) | python | fd")
+    ap.add_argument("--backend", default=None, help="native (default when built) | python | fd")
     ap.add_argument("--keep", default=None, help="keep the data sets in this folder")
     args = ap.parse_args()
 
-    from antplan.experiments.datagen import resolve_planner
+    from antplan.experiments.datagen import resolve_backend
 
-    planner = resolve_planner(args.planner)
+    planner = resolve_backend(args.backend)
     n_train, n_test = max(1, round(250 * args.scale)), max(1, round(150 * args.scale))
     root = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="datagen-bench-"))
     runs = [(f"0:{n_train}", root / "train"), (f"10000:{10000 + n_test}", root / "test")]
@@ -75,7 +71,7 @@ def main() -> int:
             str(out),
             "--workers",
             str(args.workers),
-            "--planner",
+            "--backend",
             planner,
         ]
         subprocess.run(cmd, check=True, stdout=sys.stderr)

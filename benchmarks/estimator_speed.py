@@ -41,8 +41,7 @@ def main() -> None:
 
     from torch_geometric.data import Batch, Data
 
-    from antplan.domains.blockworld import generate
-    from antplan.domains.blockworld.graph import state_graphs
+    from antplan.domains import get_domain
     from antplan.learning.estimator import Estimator
     from antplan.learning.model import AntModel, ModelConfig
 
@@ -52,7 +51,8 @@ def main() -> None:
         torch.manual_seed(0)
         cfg = ModelConfig() if args.hidden is None else ModelConfig(hidden=args.hidden)
         est = Estimator(AntModel(cfg), target_scale=1000.0)
-    envs = [generate(20000 + i) for i in range(args.envs)]
+    domain = get_domain("blockworld")
+    envs = [domain.generate(20000 + i) for i in range(args.envs)]
     rng = np.random.default_rng(0)
     states = {e.seed: [e.random_state(rng) for _ in range(args.states)] for e in envs}
 
@@ -79,7 +79,7 @@ def main() -> None:
     pyg = {}
     with torch.inference_mode():
         for e in envs:
-            g = state_graphs(e, states[e.seed][:n_pyg], est.robot)  # vectorised, as fast
+            g = domain.graph.state_graphs(e, states[e.seed][:n_pyg], est.robot)  # as fast does
             data = []
             for i in range(n_pyg):
                 x, ei = g.graph(i)

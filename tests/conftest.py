@@ -1,9 +1,17 @@
-"""Shared fixtures: small generated environments."""
+"""Shared fixtures (small generated environments) and the ``fd`` marker's skip."""
 
 import numpy as np
 import pytest
 
 from antplan.domains.blockworld import generate
+from markers import requires_fd
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test marked ``fd`` (calls Fast Downward) needs the driver: skipped without it."""
+    for item in items:
+        if item.get_closest_marker("fd") is not None:
+            item.add_marker(requires_fd)
 
 
 @pytest.fixture(scope="session")

@@ -98,7 +98,7 @@ def planned(files):
                 str(files / "env.json"),
                 "--task",
                 task,
-                "--planner",
+                "--backend",
                 "fd",
                 "--json",
                 "-o",
@@ -109,6 +109,7 @@ def planned(files):
     return task, json.loads(buf.getvalue())
 
 
+@pytest.mark.fd
 def test_plan_json(files, planned):
     task, record = planned
     assert set(record) == {"status", "cost", "actions", "planner", "seconds"}
@@ -123,6 +124,7 @@ def test_plan_json(files, planned):
     assert json.loads((files / "plan.json").read_text()) == record
 
 
+@pytest.mark.fd
 def test_plan_readable_from_files(files, capsys):
     code, out, _ = run(
         capsys,
@@ -132,7 +134,7 @@ def test_plan_readable_from_files(files, capsys):
         files / "task.json",
         "--state",
         files / "state.json",
-        "--planner",
+        "--backend",
         "fd",
         "--search",
         "astar(lmcut())",
@@ -140,6 +142,7 @@ def test_plan_readable_from_files(files, capsys):
     assert code == 0 and "total cost" in out and "move start" in out
 
 
+@pytest.mark.fd
 def test_env_show(files, planned, capsys, tmp_path):
     for extra in ([], ["--state", files / "state.json"], ["--plan", files / "plan.json"]):
         out = tmp_path / "x.png"
@@ -154,6 +157,7 @@ def test_env_show(files, planned, capsys, tmp_path):
     assert code == 0 and out.exists()
 
 
+@pytest.mark.fd
 def test_demo(capsys, tmp_path):
     out = tmp_path / "demo"
     code, stdout, err = run(capsys, "demo", "-o", out, "--seed", 1, "--tasks", 2)
@@ -210,27 +214,35 @@ BAD = {
     ),
     "bad task file": (["plan", "{env}", "--task-file", "{d}/badtask.json"], "directives[0].block"),
     "task file is bad JSON": (["plan", "{env}", "--task-file", "{d}/bad.json"], "not valid JSON"),
-    "missing driver": (["plan", "{env}", "--task", "A:red", "--planner", "fd"], "driver not found"),
+    "missing driver": (["plan", "{env}", "--task", "A:red", "--backend", "fd"], "driver not found"),
     "time-out": (
-        ["plan", "{env}", "--task", "B:red,C:green", "--planner", "fd", "--time-limit", "0.05"],
+        ["plan", "{env}", "--task", "B:red,C:green", "--backend", "fd", "--time-limit", "0.05"],
         "timeout",
     ),
     "search for native": (
-        ["plan", "{env}", "--task", "A:red", "--planner", "native", "--search", "astar(hmax())"],
+        ["plan", "{env}", "--task", "A:red", "--backend", "native", "--search", "astar(hmax())"],
         "fd only",
     ),
     "bad search string": (
-        ["plan", "{env}", "--task", "A:red", "--planner", "fd", "--search", "astar(nosuch())"],
+        ["plan", "{env}", "--task", "A:red", "--backend", "fd", "--search", "astar(nosuch())"],
         "nosuch",
     ),
     "bad plan file": (["env", "show", "{env}", "--plan", "{d}/state.json"], "field 'actions'"),
     "inapplicable plan": (["env", "show", "{env}", "--plan", "{d}/badplan.json"], "plan action 0"),
     "bad config": (["env", "new", "--seed", "1", "--config", "{d}/badcfg.json"], "'size'"),
     "negative seed": (["env", "new", "--seed", "-3"], "--seed -3"),
+    "unknown domain": (["env", "new", "--seed", "1", "--domain", "kitchen"], "--domain kitchen"),
+    "unknown backend": (["plan", "{env}", "--task", "A:red", "--backend", "ff"], "'ff'"),
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD))
+FD_CASES = {"time-out", "bad search string"}
+"""The cases that run Fast Downward."""
+
+
+@pytest.mark.parametrize(
+    "case", [pytest.param(c, marks=pytest.mark.fd) if c in FD_CASES else c for c in sorted(BAD)]
+)
 def test_bad_input(case, files, capsys, monkeypatch, tmp_path):
     (files / "badplan.json").write_text(json.dumps([["move", "red_0", "blue_0"]]))
     (files / "badcfg.json").write_text(json.dumps({"size": "big"}))
@@ -246,3 +258,47 @@ def test_bad_input(case, files, capsys, monkeypatch, tmp_path):
     assert message in lines[0]
     assert not output.exists()
     assert [p.name for p in tmp_path.iterdir()] == []  # no temporary leftovers either
+
+
+@pytest.mark.fd
+def test_deprecated_planner_flag_warns_once_and_plans_the_same(files, planned, capsys):
+    task, record = planned
+    code, out, err = run(capsys, "plan", files / "env.json", "--task", task, "--planner", "fd",
+                         "--json")  # fmt: skip
+    assert code == 0
+    assert err.splitlines() == ["antplan: warning: --planner is deprecated; use --backend"]
+    got = json.loads(out)
+    assert (got["status"], got["cost"], got["actions"], got["planner"]) == (
+        record["status"],
+        record["cost"],
+        record["actions"],
+        record["planner"],
+    )
+
+
+def test_help_names_backend_and_policies(capsys):
+    for argv, flag in ((["plan"], "--backend"), (["datagen"], "--domain"),
+                       (["evaluate"], "--policies"), (["reproduce"], "--domain"),
+                       (["env", "new"], "--domain")):  # fmt: skip
+        with pytest.raises(SystemExit):
+            cli.main([*argv, "--help"])
+        assert flag in capsys.readouterr().out, argv
+
+
+def test_experiments_reproduce_does_not_import_the_command_line():
+    """The library's pipeline runs below the CLI: importing and running the stages' entry
+    points pulls in no ``antplan.commands`` or ``antplan.cli`` module."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import antplan.experiments.reproduce as r, antplan.experiments.datagen as d\n"
+        "import antplan.experiments.evaluate as e, antplan.experiments.report\n"
+        "cfg = d.DatagenConfig(range(0, 1), 2, d.resolve_backend(None))\n"
+        "e.ExperimentConfig(envs=(20000, 20001), policies=('myopic',))\n"
+        "top = ('antplan.commands', 'antplan.cli')\n"
+        "print(sorted(m for m in sys.modules if m.startswith(top)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

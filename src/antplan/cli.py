@@ -2,14 +2,18 @@
 
 Each module defines ``register(subparsers)``, which adds its parser and sets ``func`` to a
 function ``run(args) -> int``. Heavy imports (torch, pyarrow, dask) happen inside ``run`` so that
-``antplan --help`` stays fast.
+``antplan --help`` stays fast. While a command runs, messages of the library's ``antplan.*``
+loggers are printed on stderr as ``antplan STAGE: message`` (STAGE: the logger's last part).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from antplan import __version__
 from antplan.core.errors import AntplanError
@@ -21,7 +25,7 @@ EPILOG = """examples:
   antplan env new --seed 0 -o env.json
   antplan env show env.json -o env.png
   antplan tasks env.json
-  antplan plan env.json --task "A:red,B:blue" --planner fd
+  antplan plan env.json --task "A:red,B:blue" --backend fd
   antplan datagen --envs 0:250 --states 200 -o data/train
   antplan train data/train --val data/test -o model.pt
   antplan evaluate --model model.pt --envs 20000:20032 -o results/
@@ -55,6 +59,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class StageFormatter(logging.Formatter):
+    """``antplan STAGE: message``, STAGE the last part of the logger's name."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"antplan {record.name.rsplit('.', 1)[-1]}: {record.getMessage()}"
+
+
+@contextmanager
+def library_messages() -> Iterator[None]:
+    """Show the ``antplan`` loggers' INFO and above on the current stderr while inside."""
+    logger = logging.getLogger("antplan")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(StageFormatter())
+    level = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -62,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        with library_messages():
+            return int(args.func(args) or 0)
     except AntplanError as exc:
         print(f"antplan: error: {exc}", file=sys.stderr)
         return 2

@@ -9,6 +9,7 @@ import pytest
 
 from antplan.anticipation import labels
 from antplan.core.errors import AntplanError
+from antplan.core.io import shard_path
 from antplan.domains.blockworld import generate
 from antplan.domains.blockworld.world import State
 
@@ -24,7 +25,7 @@ def _fake(env, n, seed=0):
 def test_round_trip_and_v_ap_is_probability_weighted_mean(tmp_path, envs):
     env = envs[3]
     states, costs = _fake(env, 37)
-    path = tmp_path / "shards" / labels.shard_name(env.seed)
+    path = shard_path(tmp_path, env.seed)
     labels.write_shard(path, env, states, costs, {"states": 37})
     got = labels.read_shard(path)
     assert got.seed == env.seed and len(got) == 37
@@ -44,6 +45,7 @@ def test_columns_types_and_metadata_follow_the_contract(tmp_path, env):
     labels.write_shard(path, env, states, costs, {"b": 2, "a": 1})
     table = pq.read_table(path)
     assert table.column_names == ["state", "blocks", "robot", "v_ap", "task_costs"]
+    assert list(labels.columns(env)) == table.column_names  # state, env.state_columns(), labels
     assert table.schema.field("state").type == pa.int32()
     assert table.schema.field("blocks").type == pa.list_(pa.int16())
     assert table.schema.field("robot").type == pa.int16()
@@ -78,12 +80,12 @@ def test_load_dataset_sorted_by_seed_with_and_without_manifest(tmp_path):
     for s in seeds:
         env = generate(s)
         states, costs = _fake(env, 4, seed=s)
-        labels.write_shard(labels.shard_path(folder, s), env, states, costs)
+        labels.write_shard(shard_path(folder, s), env, states, costs)
     assert [d.seed for d in labels.load_dataset(folder)] == [2, 7, 11]
     # With a manifest only its shards are read (an extra shard in the folder is ignored).
     manifest = {
         "schema": labels.MANIFEST_SCHEMA,
-        "shards": [{"seed": s, "file": f"shards/{labels.shard_name(s)}"} for s in (11, 2)],
+        "shards": [{"seed": s, "file": f"shards/{shard_path('', s).name}"} for s in (11, 2)],
     }
     (folder / "manifest.json").write_text(json.dumps(manifest))
     assert [d.seed for d in labels.load_dataset(folder)] == [2, 11]
@@ -112,3 +114,21 @@ def test_bad_inputs_name_the_file(tmp_path, env):
         labels.shard_metadata(tmp_path / "other.parquet")
     with pytest.raises(AntplanError, match="no such data set folder"):
         labels.load_dataset(tmp_path / "nowhere")
+
+
+def test_state_columns_come_from_the_env(tmp_path, env, monkeypatch):
+    """The shard holds whatever ``env.encode_states`` gives for ``env.state_columns()``; a
+    wrong shape, or a row the env rejects on reading, is an error naming the file."""
+    states, costs = _fake(env, 4)
+    good = env.encode_states
+    monkeypatch.setattr(
+        type(env), "encode_states", lambda self, s: {**good(s), "robot": np.zeros(2, np.int16)}
+    )
+    with pytest.raises(AntplanError, match=r"x.parquet: state column 'robot' has shape \(2,\)"):
+        labels.write_shard(tmp_path / "x.parquet", env, states, costs)
+    monkeypatch.setattr(
+        type(env), "encode_states", lambda self, s: {**good(s), "robot": np.full(4, 999, np.int16)}
+    )
+    labels.write_shard(tmp_path / "y.parquet", env, states, costs)
+    with pytest.raises(AntplanError, match=r"y.parquet: row 0: "):
+        labels.read_shard(tmp_path / "y.parquet")

@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.cost import anticipatory_cost
-from antplan.anticipation.planners import Anticipatory, exact_goal_costs, make_planner
+from antplan.anticipation.planners import (
+    LEARNED,
+    ORACLES,
+    POLICY_NAMES,
+    Anticipatory,
+    exact_estimator,
+    exact_goal_costs,
+    make_planner,
+)
 from antplan.domains.blockworld import generate
 from antplan.planning.simulate import validate
+from markers import requires_native
 
 
 def _planner(name=None):
@@ -103,3 +112,44 @@ def test_oracle_ap_choice_has_lowest_planned_cost_plus_exact_v_ap():
                 totals.append(trace.cost + v)
             chosen = d.cost + anticipatory_cost(env, [d.end_state], slow)[0]
             assert chosen == pytest.approx(min(totals))
+
+
+@requires_native
+def test_capability_dispatch_gives_the_same_goal_costs_and_exact_v_ap(envs):
+    """The native planner answers in one batch (SOLVE_MANY / COST_MATRIX), the python one is
+    looped over: the same numbers either way, and the default backend equals both."""
+    from antplan.planning import Capability, get_planner
+    from antplan.planning.base import has
+
+    native, python = get_planner("native"), get_planner("python")
+    assert has(native, Capability.SOLVE_MANY) and not has(python, Capability.SOLVE_MANY)
+    ap = Anticipatory(zero_estimator, native)
+    checked = 0
+    for env in envs[:4]:
+        for state, task, _ in _sequence(env, ap, 3, env.seed):
+            goals = [env.state_goal(c) for c in ap.candidates(env, state, task)[1]]
+            a = exact_goal_costs(env, state, goals, native)
+            b = exact_goal_costs(env, state, goals, python)
+            assert a.dtype == b.dtype == np.int64 and np.array_equal(a, b)
+            assert np.array_equal(exact_goal_costs(env, state, goals), a)
+            checked += len(goals)
+    assert checked > 12
+    env = envs[0]
+    states = env.sample_states(2)
+    v = [exact_estimator(p)(env, states) for p in (None, native, python)]
+    assert np.array_equal(v[0], v[1]) and np.array_equal(v[1], v[2])
+
+
+def test_policy_names_and_which_need_a_model():
+    from antplan.core.errors import AntplanError
+
+    assert set(ORACLES) | set(LEARNED) | {"myopic"} == set(POLICY_NAMES)
+    p = _planner()
+    for name in POLICY_NAMES:
+        if name in LEARNED:
+            with pytest.raises(AntplanError, match="needs a learned estimator"):
+                make_planner(name, None, p)
+        else:
+            assert make_planner(name, None, p).name == name
+    with pytest.raises(AntplanError, match="unknown planner 'ff'"):
+        make_planner("ff", None, p)

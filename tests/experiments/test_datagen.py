@@ -17,23 +17,9 @@ from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
 from antplan.experiments import datagen as dg
 from antplan.planning import get_planner
+from markers import HAS_NATIVE, requires_fd
 
-
-def _fast_planner():
-    for name, module in (
-        ("native", "antplan.domains.blockworld.planners.native"),
-        ("python", "antplan.domains.blockworld.planners.macro"),
-    ):
-        try:
-            __import__(module)
-            return name
-        except ImportError:
-            pass
-    return None
-
-
-FAST = _fast_planner()
-needs_planner = pytest.mark.skipif(FAST is None, reason="neither native nor python planner")
+FAST = "native" if HAS_NATIVE else "python"
 
 
 def files(folder: Path) -> dict[str, bytes]:
@@ -53,7 +39,7 @@ def datagen(out, envs="0:4", states=10, *extra):
             str(states),
             "-o",
             str(out),
-            "--planner",
+            "--backend",
             FAST,
             "--workers",
             "1",
@@ -100,20 +86,20 @@ def test_split_warnings_name_the_other_split():
 
 def test_sample_states_are_injective_seeded_per_state_and_robot_at_a_block(envs):
     for env in envs[:5]:
-        states = dg.sample_states(env, 30)
-        assert states == dg.sample_states(env, 30)
-        assert dg.sample_states(env, 7) == states[:7]  # state i depends on (seed, i) only
+        states = env.sample_states(30)
+        assert states == env.sample_states(30)
+        assert env.sample_states(7) == states[:7]  # state i depends on (seed, i) only
         assert len(set(states)) > 25
         for s in states:
             env.check_state(s)
             assert s.held == -1 and s.robot in s.blocks
-    assert dg.sample_states(envs[0], 5) != dg.sample_states(envs[1], 5)
+    assert envs[0].sample_states(5) != envs[1].sample_states(5)
 
 
 def test_sample_states_are_uniform(env):
     """Every block is equally likely at every location, the robot at every block's location."""
     n = 6000
-    states = dg.sample_states(env, n)
+    states = env.sample_states(n)
     where = np.array([s.blocks for s in states])
     for b in range(len(env.blocks)):
         counts = np.bincount(where[:, b], minlength=env.n_locations)
@@ -124,7 +110,6 @@ def test_sample_states_are_uniform(env):
 
 
 # -- the command --------------------------------------------------------------------------------
-@needs_planner
 def test_small_run_labels_manifest_and_planner_cross_check(tmp_path, capsys):
     out = tmp_path / "train"
     assert datagen(out) == 0
@@ -139,7 +124,7 @@ def test_small_run_labels_manifest_and_planner_cross_check(tmp_path, capsys):
     python = get_planner("python") if FAST == "python" or _has_python() else None
     for d in data:
         assert d.env.to_json() == generate(d.seed).to_json()
-        assert d.states == dg.sample_states(d.env, 10)
+        assert d.states == d.env.sample_states(10)
         p = np.array([prob for _, prob in d.env.tasks])
         assert np.allclose(d.v_ap, (d.task_costs * p).sum(axis=1), rtol=1e-12)
         if python is not None:
@@ -156,7 +141,6 @@ def _has_python():
     return True
 
 
-@needs_planner
 def test_deterministic_across_runs_and_worker_counts_and_resume(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert datagen(a) == 0
@@ -170,7 +154,7 @@ def test_deterministic_across_runs_and_worker_counts_and_resume(tmp_path, capsys
                 "10",
                 "-o",
                 str(b),
-                "--planner",
+                "--backend",
                 FAST,
                 "--workers",
                 "2",
@@ -203,14 +187,14 @@ def _live_group_members(pgid: int) -> list[int]:
     return out
 
 
-@needs_planner
+@pytest.mark.fault
 def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     """A real SIGKILL of the running command; pool workers notice and exit; the re-run gives
     the same bytes as a clean run."""
     envs, states = "0:12", (50 if FAST == "native" else 10)
     clean, killed = tmp_path / "clean", tmp_path / "killed"
     cmd = [sys.executable, "-m", "antplan.cli", "datagen", "--envs", envs, "--states",
-           str(states), "--planner", FAST, "--workers", "2", "-o"]  # fmt: skip
+           str(states), "--backend", FAST, "--workers", "2", "-o"]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [*cmd, str(killed)],
@@ -245,7 +229,7 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     assert len(files(clean)) == 13
 
 
-@needs_planner
+@pytest.mark.dask
 def test_dask_path_equals_local_run(tmp_path):
     from dask.distributed import LocalCluster
 
@@ -264,7 +248,7 @@ def test_dask_path_equals_local_run(tmp_path):
                     "8",
                     "-o",
                     str(remote),
-                    "--planner",
+                    "--backend",
                     FAST,
                     "--scheduler",
                     cluster.scheduler_address,
@@ -276,14 +260,14 @@ def test_dask_path_equals_local_run(tmp_path):
     assert json.loads((remote / "manifest.json").read_text())["config"]["split"] == "test"
 
 
-@needs_planner
+@pytest.mark.fd
 def test_fast_downward_gives_the_same_shard_bytes(tmp_path):
     config = tmp_path / "world.json"
     config.write_text(json.dumps({"tasks": [3, 3]}))
     a, b = tmp_path / "fast", tmp_path / "fd"
     assert datagen(a, "5:6", 1, "--config", str(config)) == 0
     argv = ["datagen", "--envs", "5:6", "--states", "1", "--config", str(config)]
-    assert main([*argv, "-o", str(b), "--planner", "fd", "--workers", "1"]) == 0
+    assert main([*argv, "-o", str(b), "--backend", "fd", "--workers", "1"]) == 0
     shard = "shards/env-000005.parquet"
     assert files(a)[shard] == files(b)[shard]
     assert labels.read_shard(b / shard).task_costs.shape == (1, 3)
@@ -298,10 +282,11 @@ def test_bad_ranges(tmp_path, capsys, bad):
     assert not out.exists()
 
 
+@requires_fd
 def test_unwritable_output_folder(tmp_path, capsys):
     blocker = tmp_path / "file.txt"
     blocker.write_text("keep me")
-    argv = ["datagen", "--envs", "0:2", "--states", "3", "--planner", "fd"]
+    argv = ["datagen", "--envs", "0:2", "--states", "3", "--backend", "fd"]
     assert main([*argv, "-o", str(blocker / "sub")]) == 2
     assert "cannot write here" in one_line_error(capsys)
     assert blocker.read_text() == "keep me"
@@ -318,7 +303,6 @@ def test_bad_config_and_states(tmp_path, capsys):
     assert "--states 0" in one_line_error(capsys)
 
 
-@needs_planner
 def test_foreign_shard_refused_unless_force(tmp_path, capsys):
     out, clean = tmp_path / "out", tmp_path / "clean"
     assert datagen(out, "0:3", 6) == 0
@@ -355,13 +339,60 @@ def test_foreign_shard_refused_unless_force(tmp_path, capsys):
     assert files(out) == files(clean)
 
 
-def test_planner_resolution(monkeypatch):
-    from antplan.anticipation import cost
+def test_backend_resolution(monkeypatch):
+    from antplan.domains.blockworld.planners import native
+    from antplan.planning.registry import default_planner_name
 
-    with pytest.raises(AntplanError, match="expected native, fd or python"):
-        dg.resolve_planner("ff")
-    monkeypatch.setattr(cost, "_native_cost_matrix", lambda: None)
-    with pytest.raises(AntplanError, match="--planner native: not available"):
-        dg.resolve_planner("native")
-    if _has_python():
-        assert dg.resolve_planner(None) == "python"
+    with pytest.raises(
+        AntplanError, match="planner backend 'ff': expected one of native, python, fd"
+    ):
+        dg.resolve_backend("ff")
+    monkeypatch.setattr(native, "_native", None)
+    default_planner_name.cache_clear()
+    try:
+        with pytest.raises(AntplanError, match="planner backend native: not available"):
+            dg.resolve_backend("native")
+        if _has_python():
+            assert dg.resolve_backend(None) == "python"
+    finally:
+        default_planner_name.cache_clear()
+
+
+def test_bad_backend_on_the_command_line_names_the_flag(tmp_path, capsys):
+    argv = ["datagen", "--envs", "0:2", "--states", "3", "-o", str(tmp_path / "o")]
+    assert main([*argv, "--backend", "ff"]) == 2
+    assert "--backend 'ff': expected one of" in one_line_error(capsys)
+    assert not (tmp_path / "o").exists()
+
+
+def test_library_errors_name_fields_not_flags():
+    with pytest.raises(AntplanError, match=r"^environment seeds '5:2': STOP must be greater"):
+        dg.parse_range("5:2")
+    with pytest.raises(AntplanError, match=r"^states per environment 0: expected a positive"):
+        dg.DatagenConfig(range(0, 2), 0, "fd")
+
+
+def test_deprecated_planner_flag_warns_and_gives_the_same_data(tmp_path, capsys):
+    new, old = tmp_path / "new", tmp_path / "old"
+    assert datagen(new, "0:2", 3) == 0
+    capsys.readouterr()
+    argv = ["datagen", "--envs", "0:2", "--states", "3", "--workers", "1"]
+    assert main([*argv, "-o", str(old), "--planner", FAST]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "antplan: warning: --planner is deprecated; use --backend"
+    assert sum("deprecated" in line for line in err) == 1
+    assert files(old)["shards/env-000001.parquet"] == files(new)["shards/env-000001.parquet"]
+
+
+def test_unknown_domain_is_one_line(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["datagen", "--envs", "0:2", "--domain", "kitchen", "-o", str(out)]) == 2
+    line = one_line_error(capsys)
+    assert "--domain kitchen: unknown domain (known: blockworld)" in line
+    assert not out.exists()
+
+
+def test_default_domain_is_left_out_of_the_shard_meta():
+    cfg = dg.DatagenConfig(range(0, 2), 3, "fd")
+    assert "domain" not in cfg.shard_meta() and cfg.domain == "blockworld"
+    assert cfg.world.to_json() == dg.DatagenConfig(range(0, 2), 3, "fd", None).world.to_json()

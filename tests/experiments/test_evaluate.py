@@ -4,11 +4,13 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.planners import Myopic
-from antplan.commands.evaluate import run_experiment
 from antplan.core.errors import AntplanError
+from antplan.core.io import shard_path
 from antplan.domains.blockworld import generate
 from antplan.experiments import evaluate as ev
+from antplan.experiments.evaluate import run_evaluation
 from antplan.experiments.report import write_report
+from markers import requires_native
 
 
 @pytest.fixture(scope="module")
@@ -18,15 +20,16 @@ def results(tmp_path_factory):
         envs=(20000, 20002),
         sequences=2,
         length=3,
-        planners=("myopic", "oracle-ap", "oracle-prep"),
+        policies=("myopic", "oracle-ap", "oracle-prep"),
         oracle_envs=1,
         prep_iterations=10,
         backend="native",
     )
-    run_experiment(cfg, folder, workers=1)
+    run_evaluation(cfg, folder, workers=1)
     return cfg, folder
 
 
+@requires_native
 def test_rows_are_paired_and_complete(results):
     cfg, folder = results
     rows = ev.load_rows(folder)
@@ -44,6 +47,7 @@ def test_rows_are_paired_and_complete(results):
     assert prep[0] > 0 and (rows["prep_cost"][rows["planner"] != "oracle-prep"] == 0).all()
 
 
+@requires_native
 def test_myopic_rows_equal_an_independent_replay(results):
     cfg, folder = results
     rows = ev.load_rows(folder)
@@ -65,25 +69,36 @@ def test_myopic_rows_equal_an_independent_replay(results):
             assert list(got) == costs
 
 
+@requires_native
 def test_rerun_skips_finished_shards_and_refuses_other_configs(results):
     cfg, folder = results
-    shard = ev.shard_path(folder, 20000)
+    shard = shard_path(folder, 20000)
     before = shard.stat().st_mtime_ns
-    assert ev.prepare_folder(folder, cfg) == []
-    run_experiment(cfg, folder, workers=1)
+    assert ev.prepare_results_folder(folder, cfg) == []
+    run_evaluation(cfg, folder, workers=1)
     assert shard.stat().st_mtime_ns == before
-    other = ev.ExperimentConfig(**{**cfg.to_json(), "sequences": 3})
+    other = ev.ExperimentConfig.from_json({**cfg.to_json(), "sequences": 3})
     with pytest.raises(AntplanError, match="another configuration"):
-        ev.prepare_folder(folder, other)
+        ev.prepare_results_folder(folder, other)
 
 
 def test_config_validation():
-    with pytest.raises(AntplanError, match="need --model"):
-        ev.ExperimentConfig(planners=("myopic", "ap"))
-    with pytest.raises(AntplanError, match="--planners"):
-        ev.ExperimentConfig(planners=("myopic", "bogus"))
+    with pytest.raises(AntplanError, match="needed by"):
+        ev.ExperimentConfig(policies=("myopic", "ap"))
+    with pytest.raises(AntplanError, match="expected distinct names"):
+        ev.ExperimentConfig(policies=("myopic", "bogus"))
 
 
+def test_config_json_keeps_its_keys_and_fingerprint():
+    cfg = ev.ExperimentConfig(envs=(20000, 20002), policies=("myopic", "oracle-ap"))
+    data = cfg.to_json()
+    assert data["planners"] == ["myopic", "oracle-ap"] and "policies" not in data
+    assert "domain" not in data
+    again = ev.ExperimentConfig.from_json(data)
+    assert again == cfg and again.fingerprint() == cfg.fingerprint()
+
+
+@requires_native
 def test_report_from_results(results, tmp_path):
     _, folder = results
     summary = write_report(folder, tmp_path)
@@ -96,40 +111,34 @@ def test_report_from_results(results, tmp_path):
 def test_cli_errors_are_one_line(tmp_path, capsys):
     from antplan.cli import main
 
-    assert main(["evaluate", "--envs", "9:3", "-o", str(tmp_path / "r")]) == 2
-    assert (
-        main(
-            [
-                "evaluate",
-                "--envs",
-                "20000:20001",
-                "--planners",
-                "myopic,nope",
-                "-o",
-                str(tmp_path / "r"),
-            ]
-        )
-        == 2
-    )
-    assert (
-        main(
-            [
-                "evaluate",
-                "--envs",
-                "20000:20001",
-                "--planners",
-                "myopic,ap",
-                "-o",
-                str(tmp_path / "r"),
-            ]
-        )
-        == 2
-    )
+    out = str(tmp_path / "r")
+    assert main(["evaluate", "--envs", "9:3", "-o", out]) == 2
+    assert main(["evaluate", "--envs", "20000:20001", "--policies", "myopic,nope", "-o", out]) == 2
+    assert main(["evaluate", "--envs", "20000:20001", "--policies", "myopic,ap", "-o", out]) == 2
     assert main(["report", str(tmp_path / "missing"), "-o", str(tmp_path / "rep")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 4 and all(line.startswith("antplan: error: ") for line in err)
 
 
+@requires_native
+def test_deprecated_planners_flag_warns_and_runs_the_same(results, tmp_path, capsys):
+    from antplan.cli import main
+
+    cfg, folder = results
+    argv = ["evaluate", "--envs", "20000:20002", "--sequences", "2", "--length", "3"]
+    argv += ["--planners", "myopic,oracle-ap,oracle-prep", "--oracle-envs", "1"]
+    argv += ["--prep-iterations", "10", "--planner", "native", "--workers", "1"]
+    assert main([*argv, "-o", str(tmp_path / "old")]) == 0
+    err = capsys.readouterr().err
+    assert "antplan: warning: --planners is deprecated; use --policies" in err
+    assert "antplan: warning: --planner is deprecated; use --backend" in err
+    assert ev.load_config(tmp_path / "old").fingerprint() == cfg.fingerprint()
+    a, b = ev.load_rows(folder), ev.load_rows(tmp_path / "old")
+    assert list(a["cost"]) == list(b["cost"]) and list(a["planner"]) == list(b["planner"])
+
+
+@pytest.mark.dask
+@requires_native
 def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
     from dask.distributed import LocalCluster
 
@@ -137,7 +146,7 @@ def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
     with LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
     ) as cluster:
-        run_experiment(cfg, tmp_path, scheduler=cluster.scheduler_address)
+        run_evaluation(cfg, tmp_path, scheduler=cluster.scheduler_address)
     a, b = ev.load_rows(folder), ev.load_rows(tmp_path)
     for col in ("env", "sequence", "index", "planner", "task", "cost", "prep_cost", "candidates"):
         assert list(a[col]) == list(b[col]), col

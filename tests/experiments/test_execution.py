@@ -27,6 +27,6 @@ def test_failure_is_reraised(workers):
 
 
 def test_bad_workers():
-    with pytest.raises(AntplanError, match="--workers"):
+    with pytest.raises(AntplanError, match="^workers 0: expected a positive number"):
         list(run_shards(isqrt, [1], workers=0))
     assert list(run_shards(isqrt, [], workers=2)) == []

@@ -5,6 +5,7 @@ import torch
 from torch_geometric.data import Batch
 
 from antplan.anticipation.labels import load_dataset, shard_path, write_shard
+from antplan.domains import get_domain
 from antplan.domains.blockworld import graph as bw_graph
 from antplan.learning import dataset
 from antplan.learning.dataset import load_graphs
@@ -16,7 +17,7 @@ def test_items_equal_state_graphs(tiny_data):
     train, _ = tiny_data
     gs, _ = load_graphs(train, use_cache=False)
     labels = load_dataset(train)
-    assert len(gs) == sum(len(el) for el in labels)
+    assert len(gs) == sum(len(el) for el in labels) and gs.domain == "blockworld"
     g = 0
     for el in labels:
         for i in (0, len(el) - 1):
@@ -48,6 +49,7 @@ def test_cache_reused_and_rebuilt(tmp_path, monkeypatch):
     assert built and list((data / "cache").glob("graphs-*.pt"))
     g2, built = load_graphs(data)
     assert not built and torch.equal(g1.x, g2.x) and torch.equal(g1.y, g2.y)
+    assert g2.domain == g1.domain == "blockworld"
     _, built = load_graphs(data, robot=True)  # other graph options: another cache entry
     assert built
     _, built = load_graphs(data, robot=True)
@@ -63,7 +65,8 @@ def test_cache_reused_and_rebuilt(tmp_path, monkeypatch):
     _, built = load_graphs(data)
     assert not built
     # changed feature schema
-    monkeypatch.setattr(bw_graph, "FEATURE_SCHEMA_VERSION", bw_graph.FEATURE_SCHEMA_VERSION + 1)
+    encoder = get_domain("blockworld").graph
+    monkeypatch.setattr(encoder, "feature_schema_version", encoder.feature_schema_version + 1)
     _, built = load_graphs(data)
     assert built
 
@@ -97,3 +100,13 @@ def test_held_block_states_drop_the_padding():
         assert torch.equal(gs[i].x, torch.from_numpy(x))
         assert sorted(map(tuple, gs[i].edge_index.T.tolist())) == sorted(map(tuple, ei.T.tolist()))
     assert gs[1].edge_index.shape[1] == gs[0].edge_index.shape[1] - 2
+
+
+def test_unwritable_cache_is_a_logged_warning(tmp_path, caplog):
+    data = make_dataset(tmp_path / "d", [7], 4)
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    with caplog.at_level("WARNING", logger="antplan.learning.dataset"):
+        gs, built = load_graphs(data, cache_dir=blocker / "cache")
+    assert built and len(gs) == 4
+    assert any("graph cache not written" in r.getMessage() for r in caplog.records)

@@ -11,7 +11,7 @@ import torch
 
 from antplan.cli import main
 from antplan.core.errors import AntplanError
-from antplan.learning import checkpoint
+from antplan.domains import get_domain
 from antplan.learning.dataset import load_graphs
 from antplan.learning.estimator import Estimator
 from antplan.learning.train import TrainConfig, predict, train
@@ -106,7 +106,7 @@ def test_schema_mismatch_is_a_one_line_error(tmp_path, trained, monkeypatch):
     msg = str(e.value)
     assert "\n" not in msg and "schema 999" in msg and "retrain" in msg
     # and the other way round: this antplan moved on
-    monkeypatch.setattr(checkpoint, "FEATURE_SCHEMA_VERSION", 2)
+    monkeypatch.setattr(get_domain("blockworld").graph, "feature_schema_version", 2)
     with pytest.raises(AntplanError, match="schema"):
         Estimator.load(cfg.output)
 
@@ -135,3 +135,20 @@ def test_cli_train_and_bad_input(tiny_data, tmp_path, capsys):
     assert main(["train", str(tmp_path / "nope"), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("antplan: error:") and "nope" in err
+
+
+def test_library_messages_go_to_log_or_logging(tiny_data, tmp_path, capsys, caplog):
+    train_dir, _ = tiny_data
+    seen = []
+
+    def progress(steps, desc):
+        seen.append((desc, len(steps)))
+        return steps
+
+    cfg = TrainConfig(train=str(train_dir), output=str(tmp_path / "m.pt"), epochs=2, hidden=8)
+    with caplog.at_level("INFO", logger="antplan.learning.train"):
+        train(cfg, progress=progress)
+    assert capsys.readouterr().out == ""  # nothing printed by the library
+    messages = [r.getMessage() for r in caplog.records if r.name == "antplan.learning.train"]
+    assert messages[0].startswith("train: 180 graphs") and messages[-1].startswith("quality: ")
+    assert seen == [("epoch 1/2", 23), ("epoch 2/2", 23)]  # 180 graphs in batches of 8

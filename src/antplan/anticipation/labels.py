@@ -1,17 +1,19 @@
 """Labelled data sets of anticipatory costs: one Parquet shard per environment (paper V-B).
 
-A data set folder holds ``manifest.json`` and ``shards/env-<seed:06d>.parquet``. A shard has one
-row per state with the columns
+A data set folder holds ``manifest.json`` and ``shards/env-<seed:06d>.parquet``
+(:func:`antplan.core.io.shard_path`). A shard has one row per state with the columns
 
-``state`` (int32, 0..N-1), ``blocks`` (list<int16>: location index of every block in
-``env.blocks`` order, -1 while held), ``robot`` (int16: place index), ``v_ap`` (float64: the
-anticipatory cost V_AP(s) of Eq. 3) and ``task_costs`` (list<int64>: V*_tau(s) in ``env.tasks``
-order).
+``state`` (int32, 0..N-1), then the env's state columns
+(:meth:`~antplan.core.domain.Env.state_columns`; in the blockworld ``blocks``, list<int16>: the
+location index of every block in ``env.blocks`` order, -1 while held, and ``robot``, int16: the
+place index), then ``v_ap`` (float64: the anticipatory cost V_AP(s) of Eq. 3) and ``task_costs``
+(list<int64>: V*_tau(s) in ``env.tasks`` order).
 
-The environment's compact JSON is stored in the Parquet schema metadata under ``antplan.env``,
-its seed under ``antplan.seed`` and the configuration that produced the shard under
-``antplan.labels``. Files are written deterministically (fixed row groups, zstd, no timestamps,
-sorted metadata) and atomically, so the same inputs give the same bytes.
+The environment's compact JSON is stored in the Parquet schema metadata under ``antplan.env``
+(read back through :func:`antplan.domains.env_from_json`, which recognises its domain), its seed
+under ``antplan.seed`` and the configuration that produced the shard under ``antplan.labels``.
+Files are written deterministically (fixed row groups, zstd, no timestamps, sorted metadata)
+and atomically, so the same inputs give the same bytes.
 """
 
 from __future__ import annotations
@@ -26,18 +28,18 @@ from typing import Any
 
 import numpy as np
 
-from antplan.core.errors import AntplanError
-from antplan.core.io import atomic_path, read_json
-from antplan.domains.blockworld.world import Env, State
+from antplan.core.domain import Column, Env, State
+from antplan.core.errors import AntplanError, first_line
+from antplan.core.io import SHARDS, atomic_path, read_json
+from antplan.core.io import shard_path as shard_path  # re-export: tests/learning still use it
+from antplan.domains import env_from_json
 
 FORMAT_VERSION = 1
 """Version of the shard layout; bump when columns or metadata change meaning."""
 MANIFEST = "manifest.json"
-SHARDS = "shards"
 MANIFEST_SCHEMA = "antplan.dataset"
 ROW_GROUP_SIZE = 4096
 KEY_ENV, KEY_SEED, KEY_LABELS = b"antplan.env", b"antplan.seed", b"antplan.labels"
-COLUMNS = ("state", "blocks", "robot", "v_ap", "task_costs")
 _SHARD_NAME = re.compile(r"^env-(\d{6,})\.parquet$")
 
 
@@ -58,32 +60,65 @@ class EnvLabels:
         return len(self.states)
 
 
-def shard_name(seed: int) -> str:
-    """File name of the shard of environment ``seed`` inside ``shards/``."""
-    return f"env-{int(seed):06d}.parquet"
-
-
-def shard_path(folder: str | os.PathLike, seed: int) -> Path:
-    return Path(folder) / SHARDS / shard_name(seed)
+def columns(env: Env) -> tuple[str, ...]:
+    """The column names of a shard of ``env``, in file order."""
+    return ("state", *(c.name for c in env.state_columns()), "v_ap", "task_costs")
 
 
 def _dumps(obj: Any) -> bytes:
     return json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()
 
 
-def _schema(metadata: dict[bytes, bytes]):
+def _arrow_type(column: Column):
+    import pyarrow as pa
+
+    if column.kind == "int16":
+        return pa.int16()
+    if column.kind == "list<int16>":
+        return pa.list_(pa.int16())
+    raise AntplanError(
+        f"state column '{column.name}': kind '{column.kind}', expected int16 or list<int16>"
+    )
+
+
+def _schema(env: Env, metadata: dict[bytes, bytes]):
     import pyarrow as pa
 
     return pa.schema(
         [
             pa.field("state", pa.int32(), nullable=False),
-            pa.field("blocks", pa.list_(pa.int16()), nullable=False),
-            pa.field("robot", pa.int16(), nullable=False),
+            *(pa.field(c.name, _arrow_type(c), nullable=False) for c in env.state_columns()),
             pa.field("v_ap", pa.float64(), nullable=False),
             pa.field("task_costs", pa.list_(pa.int64()), nullable=False),
         ],
         metadata=dict(sorted(metadata.items())),
     )
+
+
+def _list_array(values: np.ndarray, n: int, width: int):
+    """A list Arrow array: ``n`` rows of ``width`` entries from ``values`` (n, width)."""
+    import pyarrow as pa
+
+    offsets = pa.array(np.arange(0, n * width + 1, width, dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, pa.array(values.ravel()))
+
+
+def _state_arrays(path, env: Env, states: Sequence[State]) -> list:
+    """The Arrow arrays of the env's state columns, each checked for its shape."""
+    import pyarrow as pa
+
+    n = len(states)
+    encoded = env.encode_states(states)
+    out = []
+    for c in env.state_columns():
+        values = np.asarray(encoded.get(c.name))
+        want = (n,) if c.kind == "int16" else (n, c.width)
+        if values.shape != want:
+            raise AntplanError(
+                f"{path}: state column '{c.name}' has shape {values.shape}, expected {want}"
+            )
+        out.append(pa.array(values) if c.kind == "int16" else _list_array(values, n, c.width))
+    return out
 
 
 def write_shard(
@@ -95,8 +130,9 @@ def write_shard(
 ) -> None:
     """Write the shard of ``env`` atomically; V_AP is computed here as ``task_costs @ P`` (Eq. 3).
 
-    ``meta`` (JSON-serialisable) is the configuration that produced the labels; it is stored
-    under ``antplan.labels`` so that a re-run can recognise a shard of another configuration.
+    ``task_costs`` is (len(states), len(env.tasks)). ``meta`` (JSON-serialisable) is the
+    configuration that produced the labels; it is stored under ``antplan.labels`` so that a
+    re-run can recognise a shard of another configuration.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -114,25 +150,19 @@ def write_shard(
             f"{path}: negative task cost (unsolvable task?) in environment {env.seed}"
         )
     costs = costs.astype(np.int64)
-    n_blocks = len(env.blocks)
-    blocks = np.array([s.blocks for s in states], dtype=np.int16).reshape(n, n_blocks)
-    robot = np.array([s.robot for s in states], dtype=np.int16)
     metadata = {
         KEY_ENV: _dumps(env.to_json()),
         KEY_SEED: str(int(env.seed)).encode(),
         KEY_LABELS: _dumps({"format": FORMAT_VERSION, **(meta or {})}),
     }
-    offsets_b = pa.array(np.arange(0, n * n_blocks + 1, n_blocks, dtype=np.int32))
-    offsets_t = pa.array(np.arange(0, n * n_tasks + 1, n_tasks, dtype=np.int32))
     table = pa.Table.from_arrays(
         [
             pa.array(np.arange(n, dtype=np.int32)),
-            pa.ListArray.from_arrays(offsets_b, pa.array(blocks.ravel())),
-            pa.array(robot),
+            *_state_arrays(path, env, states),
             pa.array(expected_cost(env, costs)),
-            pa.ListArray.from_arrays(offsets_t, pa.array(costs.ravel())),
+            _list_array(costs, n, n_tasks),
         ],
-        schema=_schema(metadata),
+        schema=_schema(env, metadata),
     )
     with atomic_path(path) as tmp:
         os.chmod(tmp, 0o644)  # mkstemp makes 0600; data sets are shared (e.g. Dask workers)
@@ -157,7 +187,7 @@ def shard_metadata(path: str | os.PathLike) -> dict[str, Any]:
     except FileNotFoundError:
         raise AntplanError(f"{path}: no such shard") from None
     except Exception as exc:  # pyarrow raises ArrowInvalid/OSError for damaged files
-        raise AntplanError(f"{path}: not a readable Parquet shard ({_first_line(exc)})") from None
+        raise AntplanError(f"{path}: not a readable Parquet shard ({first_line(exc)})") from None
     if KEY_LABELS not in meta or KEY_SEED not in meta or KEY_ENV not in meta:
         raise AntplanError(f"{path}: not an antplan shard (no antplan.* schema metadata)")
     try:
@@ -176,49 +206,60 @@ def read_shard_env_json(path: str | os.PathLike) -> dict[str, Any]:
     return json.loads(pq.read_schema(path).metadata[KEY_ENV])
 
 
-def read_shard(path: str | os.PathLike) -> EnvLabels:
-    """Read a shard back: the environment, its states and labels, without planning again."""
+def _read_table(path: Path):
     import pyarrow.parquet as pq
 
-    path = Path(path)
     try:
-        table = pq.read_table(path)
+        return pq.read_table(path)
     except FileNotFoundError:
         raise AntplanError(f"{path}: no such shard") from None
     except Exception as exc:
-        raise AntplanError(f"{path}: not a readable Parquet shard ({_first_line(exc)})") from None
+        raise AntplanError(f"{path}: not a readable Parquet shard ({first_line(exc)})") from None
+
+
+def _table_env(table, path: Path) -> Env:
+    """The env of a shard's ``antplan.env`` metadata, checked against ``antplan.seed``."""
     meta = table.schema.metadata or {}
     if KEY_ENV not in meta:
         raise AntplanError(f"{path}: not an antplan shard (no antplan.env schema metadata)")
-    missing = [c for c in COLUMNS if c not in table.column_names]
-    if missing:
-        raise AntplanError(f"{path}: missing column '{missing[0]}' (expected {', '.join(COLUMNS)})")
     try:
-        env = Env.from_json(json.loads(meta[KEY_ENV]))
+        env = env_from_json(json.loads(meta[KEY_ENV]))
     except (AntplanError, ValueError) as exc:
         raise AntplanError(f"{path}: antplan.env metadata: {exc}") from None
     if KEY_SEED in meta and int(meta[KEY_SEED]) != env.seed:
         raise AntplanError(
             f"{path}: antplan.seed {int(meta[KEY_SEED])} != environment seed {env.seed}"
         )
-    n, n_blocks, n_tasks = table.num_rows, len(env.blocks), len(env.tasks)
+    return env
+
+
+def read_shard(path: str | os.PathLike) -> EnvLabels:
+    """Read a shard back: the environment, its states and labels, without planning again."""
+    path = Path(path)
+    table = _read_table(path)
+    env = _table_env(table, path)
+    want = columns(env)
+    missing = [c for c in want if c not in table.column_names]
+    if missing:
+        raise AntplanError(f"{path}: missing column '{missing[0]}' (expected {', '.join(want)})")
+    n = table.num_rows
     order = table.column("state").to_numpy()
     if not np.array_equal(order, np.arange(n)):
         raise AntplanError(f"{path}: column 'state' must be 0..{n - 1} in order")
-    blocks = _fixed_lists(table, "blocks", n_blocks, path)
-    costs = _fixed_lists(table, "task_costs", n_tasks, path).astype(np.int64)
-    robot = table.column("robot").to_numpy().astype(np.int64)
+    state_columns = {
+        c.name: (
+            table.column(c.name).to_numpy()
+            if c.kind == "int16"
+            else _fixed_lists(table, c.name, c.width, path)
+        )
+        for c in env.state_columns()
+    }
+    try:
+        states = env.decode_states(state_columns)
+    except AntplanError as exc:
+        raise AntplanError(f"{path}: {exc}") from None
+    costs = _fixed_lists(table, "task_costs", len(env.tasks), path).astype(np.int64)
     v_ap = table.column("v_ap").to_numpy().astype(np.float64)
-    states = []
-    for i in range(n):
-        locs = tuple(int(x) for x in blocks[i])
-        held = locs.index(-1) if -1 in locs else -1
-        state = State(locs, int(robot[i]), held)
-        try:
-            env.check_state(state)
-        except AntplanError as exc:
-            raise AntplanError(f"{path}: row {i}: {exc}") from None
-        states.append(state)
     return EnvLabels(env=env, states=states, v_ap=v_ap, task_costs=costs)
 
 
@@ -231,10 +272,12 @@ def _fixed_lists(table, column: str, width: int, path: Path) -> np.ndarray:
 
 
 def load_dataset(folder: str | os.PathLike) -> list[EnvLabels]:
-    """Every shard of a data set folder, sorted by seed.
+    """Every shard of a data set folder, read in full and sorted by seed.
 
-    With a ``manifest.json`` the shards it lists are read (a missing one is an error); without
-    one, every ``shards/env-*.parquet`` is.
+    With a ``manifest.json`` exactly the shards it lists are read, sorted by the manifest's
+    ``seed`` fields (a listed file that is missing is an error; other files are ignored).
+    Without one, every ``shards/env-<seed>.parquet`` (six or more digits) is, sorted by the
+    seed in its name; none at all is an error.
     """
     return [read_shard(p) for p in dataset_shards(folder)]
 
@@ -276,8 +319,3 @@ def read_manifest(folder: str | os.PathLike) -> dict[str, Any]:
     ):
         raise AntplanError(f"{path}: field 'shards': expected a list of {{'seed', 'file', ...}}")
     return data
-
-
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__

@@ -9,16 +9,15 @@ from antplan.core.errors import AntplanError
 from antplan.core.io import load_with, read_json
 
 if TYPE_CHECKING:
+    from antplan.core.domain import Env, State, Task
     from antplan.core.types import Action
-    from antplan.domains.blockworld.tasks import Task
-    from antplan.domains.blockworld.world import Env, State
 
 
 def load_env(path: str | os.PathLike) -> Env:
-    """An environment JSON file (``antplan env new``)."""
-    from antplan.domains.blockworld.world import Env
+    """An environment JSON file of any registered domain (``antplan env new``)."""
+    from antplan.domains import env_from_json
 
-    return load_with(path, Env.from_json)
+    return load_with(path, env_from_json)
 
 
 def load_state(env: Env, path: str | os.PathLike | None) -> State:
@@ -30,18 +29,29 @@ def load_state(env: Env, path: str | os.PathLike | None) -> State:
 
 def task_arg(env: Env, text: str | None, path: str | os.PathLike | None) -> Task:
     """The task from ``--task A:red,B:blue`` or ``--task-file T.json``, checked against ``env``."""
-    from antplan.domains.blockworld.tasks import Task
+    from antplan.domains import domain_of
 
+    domain = domain_of(env)
     if path is not None:
-        task = load_with(path, Task.from_json)
+        task = load_with(path, domain.task_from_json)
         try:
-            return task.canonical(env)
+            return _checked(env, task)
         except AntplanError as exc:
             raise AntplanError(f"{path}: {exc}") from None
     try:
-        return Task.parse(text).canonical(env)
+        return _checked(env, domain.parse_task(text))
     except AntplanError as exc:
         raise AntplanError(f"--task '{text}': {exc}") from None
+
+
+def _checked(env: Env, task: Task) -> Task:
+    """``task`` checked against ``env``; a domain whose tasks have ``canonical(env)`` (the
+    blockworld: the env's spelling of the names) gets that form."""
+    canonical = getattr(task, "canonical", None)
+    if canonical is not None:
+        return canonical(env)
+    env.check_task(task)
+    return task
 
 
 def plan_actions(data: object, where: str = "plan") -> list[Action]:

@@ -1,11 +1,11 @@
-"""The ``--workers`` / ``--scheduler`` options shared by the commands that run shards."""
+"""The ``--workers`` / ``--scheduler`` options and the progress bars of the shard stages."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-
-from antplan.core.errors import AntplanError
+import time
+from typing import Any
 
 
 def add_parallel_options(p: argparse.ArgumentParser, what: str) -> None:
@@ -25,12 +25,6 @@ def add_parallel_options(p: argparse.ArgumentParser, what: str) -> None:
     )
 
 
-def check_workers(workers: int | None) -> None:
-    """Reject ``--workers`` below one with a one-line error."""
-    if workers is not None and workers < 1:
-        raise AntplanError(f"--workers {workers}: expected a positive number")
-
-
 def env_progress_bar(total: int, desc: str):
     """A tqdm bar on stderr counting environments (rate and ETA; off when not a terminal)."""
     from tqdm import tqdm
@@ -38,3 +32,34 @@ def env_progress_bar(total: int, desc: str):
     return tqdm(
         total=total, unit="env", desc=desc, file=sys.stderr, disable=None, dynamic_ncols=True
     )
+
+
+class ShardBars:
+    """Renders the library's ``progress(stage, done, total, result)`` as one bar per stage:
+    plans and plans/s for ``datagen``, task executions for ``evaluate``."""
+
+    def __init__(self) -> None:
+        self.bar = None
+        self.t0 = 0.0
+        self.count = 0
+
+    def __call__(self, stage: str, done: int, total: int, result: Any) -> None:
+        if result is None:
+            self.close()
+            self.bar, self.t0, self.count = env_progress_bar(total, stage), time.perf_counter(), 0
+            return
+        if stage == "datagen":
+            self.count += result["plans"]
+            rate = self.count / max(time.perf_counter() - self.t0, 1e-9)
+            self.bar.set_postfix_str(f"{self.count:,} plans, {rate:,.0f} plans/s", refresh=False)
+        else:
+            self.count += result["rows"]
+            self.bar.set_postfix_str(f"{self.count:,} tasks", refresh=False)
+        self.bar.update(1)
+        if done == total:
+            self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
-import time
-from pathlib import Path
 
-from antplan.commands._parallel import add_parallel_options, check_workers, env_progress_bar
+from antplan.commands._flags import add_backend_option, add_domain_option
+from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
 Generate the labelled data the estimator learns from (paper section V-B). For every environment
@@ -24,7 +22,7 @@ EPILOG = """\
 examples:
   antplan datagen --envs 0:250 --states 200 -o data/train
   antplan datagen --envs 10000:10150 --states 200 -o data/test --workers 2
-  antplan datagen --envs 0:4 --states 10 -o /tmp/small --planner fd
+  antplan datagen --envs 0:4 --states 10 -o /tmp/small --backend fd
   antplan datagen --envs 0:250 -o data/train --scheduler tcp://scheduler-host:8786"""
 
 
@@ -53,12 +51,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="data set folder")
     add_parallel_options(p, "the shards")
-    p.add_argument(
-        "--planner",
-        choices=("native", "fd", "python"),
-        default=None,
-        help="optimal planner (default: native when built, else python)",
-    )
+    add_backend_option(p, "native when built, else python")
+    add_domain_option(p)
     p.add_argument(
         "--config",
         default=None,
@@ -74,65 +68,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-
-    from antplan.core.errors import AntplanError
+    from antplan.commands._flags import cli_errors, domain_arg
+    from antplan.commands._parallel import ShardBars
     from antplan.core.io import load_with
-    from antplan.domains.blockworld.config import WorldConfig
     from antplan.experiments import datagen as dg
-    from antplan.experiments.execution import default_workers, run_shards
+    from antplan.experiments.execution import check_workers
 
-    seeds = dg.parse_range(args.envs)
-    if args.states < 1:
-        raise AntplanError(f"--states {args.states}: expected a positive number")
-    check_workers(args.workers)
-    world = load_with(args.config, WorldConfig.from_json) if args.config else WorldConfig()
-    planner = dg.resolve_planner(args.planner)
-    cfg = dg.DatagenConfig(seeds=seeds, states=args.states, planner=planner, world=world)
-    for warning in dg.split_warnings(seeds, args.output):
-        print(f"antplan datagen: {warning}", file=sys.stderr)
-    folder = Path(args.output)
-    dg.prepare_folder(folder)
-    todo = dg.pending_seeds(folder, cfg, force=args.force)
-
-    n_workers = min(args.workers or default_workers(), max(len(todo), 1))
-    where = f"scheduler {args.scheduler}" if args.scheduler else f"{n_workers} local workers"
-    print(
-        f"antplan datagen: {len(seeds)} environments x {args.states} states, planner {planner}; "
-        f"{len(seeds) - len(todo)} shards already done, "
-        + (f"{len(todo)} to make on {where}" if todo else "nothing to make"),
-        file=sys.stderr,
-    )
-    t0 = time.perf_counter()
-    totals = {"plans": 0, "generate_s": 0.0, "plan_s": 0.0, "write_s": 0.0}
-    bar = env_progress_bar(len(todo), "datagen")
-
-    def progress(result: dict) -> None:
-        for key in totals:
-            totals[key] += result[key]
-        elapsed = max(time.perf_counter() - t0, 1e-9)
-        bar.set_postfix_str(
-            f"{totals['plans']:,} plans, {totals['plans'] / elapsed:,.0f} plans/s", refresh=False
-        )
-        bar.update(1)
-
-    try:
-        for _ in run_shards(
-            dg.label_shard,
-            dg.jobs(folder, cfg, todo),
-            workers=args.workers,
-            scheduler=args.scheduler,
-            progress=progress,
-        ):
-            pass
-    finally:
-        bar.close()
-    data = dg.write_manifest(folder, cfg, dg.intended_split(seeds, folder))
-    wall = time.perf_counter() - t0
-    rate = totals["plans"] / wall if wall > 0 else 0.0
-    print(
-        f"antplan datagen: {len(todo)} environments, {totals['plans']:,} plans in {wall:.1f} s "
-        f"({rate:,.0f} plans/s; worker time: generate {totals['generate_s']:.1f} s, "
-        f"plan {totals['plan_s']:.1f} s, write {totals['write_s']:.1f} s); data set of "
-        f"{data['environments']} environments, {data['plans']:,} labels in {folder}",
-    )
+    domain = domain_arg(args.domain)
+    bars = ShardBars()
+    with cli_errors():
+        seeds = dg.parse_range(args.envs)
+        check_workers(args.workers)
+        world = load_with(args.config, domain.config_from_json) if args.config else None
+        backend = dg.resolve_backend(args.backend, domain.name)
+        cfg = dg.DatagenConfig(seeds, args.states, backend, world, domain.name)
+        try:
+            summary = dg.run_datagen(
+                cfg, args.output, args.workers, args.scheduler, force=args.force, progress=bars
+            )
+        finally:
+            bars.close()
+    print(f"antplan datagen: {summary}")
     return 0

@@ -8,6 +8,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from antplan.commands._flags import add_backend_option
+
 DESCRIPTION = """\
 A small end-to-end run on built-in defaults: generate the environment of --seed, draw --tasks
 tasks from its task distribution P(tau), and plan them one after the other with Fast Downward
@@ -22,7 +24,7 @@ EPILOG = """\
 examples:
   antplan demo -o runs/demo
   antplan demo -o runs/demo-7 --seed 7 --tasks 5
-  antplan demo -o runs/demo-native --planner native"""
+  antplan demo -o runs/demo-native --backend native"""
 
 MARKER = "summary.json"
 
@@ -52,13 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="K",
         help="number of tasks in the sequence (default: 3)",
     )
-    p.add_argument(
-        "--planner",
-        choices=("fd", "native", "python"),
-        default="fd",
-        help="planner (default: fd, as in the paper)",
-    )
-    p.set_defaults(func=run)
+    add_backend_option(p, "fd, as in the paper")
+    p.set_defaults(func=run, backend="fd")
 
 
 def _check_output(out: Path) -> None:
@@ -79,16 +76,70 @@ def _replace_dir(tmp: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _plan_sequence(env, planner, name: str, sequence: list) -> tuple[list, list, list]:
+    """Plan ``sequence`` from the initial state: (steps, panels, rows); a step is the
+    ``task-K.json`` document with the plan's actions, a row ``(k, task, cost, n_actions, s)``."""
+    from antplan.core.domain import Panel
+    from antplan.core.errors import AntplanError
+    from antplan.planning.simulate import validate
+
+    state, steps, panels, rows = env.initial_state, [], [], []
+    for k, task in enumerate(sequence, start=1):
+        result = planner.solve(env, state, task.goal())
+        if not result.solved:
+            why = result.stats.get("message", "")
+            raise AntplanError(
+                f"task {k} ({task}): planner {name}: "
+                f"{result.status.value}" + (f" ({why})" if why else "")
+            )
+        trace = validate(env, state, result.actions, task.goal())
+        seconds = float(result.stats.get("seconds", 0.0))
+        doc = {
+            "task": str(task),
+            "start_state": env.state_to_json(state),
+            "plan": result.to_json(name, seconds),
+            "end_state": env.state_to_json(trace.end),
+        }
+        steps.append((doc, state, result.actions))
+        panels.append(Panel(state, result.actions, f"task {k}: {task} (cost {result.cost})"))
+        rows.append((k, str(task), result.cost, len(result.actions), seconds))
+        state = trace.end
+    panels.append(Panel(state, (), f"after task {len(sequence)}"))
+    return steps, panels, rows
+
+
+def _write_demo(folder: Path, env, name: str, steps: list, panels: list, rows: list) -> int:
+    """Write every file of the demo into ``folder``; return the total cost."""
+    from antplan.core.io import write_json_atomic
+    from antplan.domains import domain_of
+
+    domain = domain_of(env)
+    write_json_atomic(folder / "env.json", env.to_json())
+    for k, ((doc, state, actions), panel) in enumerate(zip(steps, panels, strict=False), 1):
+        write_json_atomic(folder / f"task-{k}.json", doc)
+        domain.render_png(folder / f"task-{k}.png", env, state, actions, title=panel.title)
+    total = sum(r[2] for r in rows)
+    domain.render_sequence(
+        folder / "overview.png",
+        env,
+        panels,
+        title=f"environment {env.seed}: {len(steps)} tasks, total cost {total}",
+        columns=min(4, len(panels)),
+    )
+    tasks = [{"task": r[1], "cost": r[2], "actions": r[3], "seconds": round(r[4], 6)} for r in rows]
+    summary = {"seed": env.seed, "planner": name, "tasks": tasks, "total_cost": total}
+    write_json_atomic(folder / MARKER, summary)
+    return total
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from antplan.commands.env import describe
+    from antplan.anticipation.cost import draw_tasks
     from antplan.core.errors import AntplanError
-    from antplan.core.io import _UMASK, write_json_atomic
-    from antplan.domains.blockworld import generate
-    from antplan.domains.blockworld.render import Panel, render_png, render_sequence
+    from antplan.core.io import _UMASK
+    from antplan.domains import get_domain
     from antplan.planning import get_planner
-    from antplan.planning.simulate import validate
 
     if args.seed < 0:
         raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
@@ -96,75 +147,27 @@ def run(args: argparse.Namespace) -> int:
         raise AntplanError(f"--tasks {args.tasks}: expected 1 to 50")
     out = Path(args.output)
     _check_output(out)
-    planner = get_planner(args.planner)
-    env = generate(args.seed)
+    planner = get_planner(args.backend)
+    env = get_domain().generate(args.seed)
     rng = np.random.default_rng(np.random.SeedSequence([args.seed, 0xDE30]))
-    probs = np.array([p for _, p in env.tasks])
-    picks = rng.choice(len(env.tasks), size=args.tasks, p=probs / probs.sum())
-    sequence = [env.tasks[int(i)][0] for i in picks]
-
+    sequence = [env.tasks[int(i)][0] for i in draw_tasks(env, rng, args.tasks)]
+    # Plan before creating any folder: a planner failure leaves nothing behind.
+    steps, panels, rows = _plan_sequence(env, planner, args.backend, sequence)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     os.chmod(tmp, 0o777 & ~_UMASK)
     try:
-        write_json_atomic(tmp / "env.json", env.to_json())
-        state, rows, panels = env.initial_state, [], []
-        for k, task in enumerate(sequence, start=1):
-            result = planner.solve(env, state, task.goal())
-            if not result.solved:
-                why = result.stats.get("message", "")
-                raise AntplanError(
-                    f"task {k} ({task}): planner {args.planner}: "
-                    f"{result.status.value}" + (f" ({why})" if why else "")
-                )
-            trace = validate(env, state, result.actions, task.goal())
-            seconds = float(result.stats.get("seconds", 0.0))
-            title = f"task {k}: {task} (cost {result.cost})"
-            write_json_atomic(
-                tmp / f"task-{k}.json",
-                {
-                    "task": str(task),
-                    "start_state": env.state_to_json(state),
-                    "plan": result.to_json(args.planner, seconds),
-                    "end_state": env.state_to_json(trace.end),
-                },
-            )
-            render_png(tmp / f"task-{k}.png", env, state, result.actions, title=title)
-            panels.append(Panel(state, result.actions, title))
-            rows.append((k, str(task), result.cost, len(result.actions), seconds))
-            state = trace.end
-        panels.append(Panel(state, (), f"after task {len(sequence)}"))
-        total = sum(r[2] for r in rows)
-        render_sequence(
-            tmp / "overview.png",
-            env,
-            panels,
-            columns=min(4, len(panels)),
-            title=f"environment {env.seed}: {len(sequence)} tasks, total cost {total}",
-        )
-        write_json_atomic(
-            tmp / MARKER,
-            {
-                "seed": env.seed,
-                "planner": args.planner,
-                "tasks": [
-                    {"task": r[1], "cost": r[2], "actions": r[3], "seconds": round(r[4], 6)}
-                    for r in rows
-                ],
-                "total_cost": total,
-            },
-        )
+        total = _write_demo(tmp, env, args.backend, steps, panels, rows)
         _replace_dir(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-
-    print(describe(env))
+    print(env.describe())
     print(f"{'#':>3}  {'task':<20} {'cost':>6} {'actions':>8} {'seconds':>8}")
     for k, task, cost, n, seconds in rows:
         print(f"{k:>3}  {task:<20} {cost:>6} {n:>8} {seconds:>8.2f}")
     print(
-        f"total cost {total} over {len(rows)} tasks ({args.planner}); wrote {out}/"
+        f"total cost {total} over {len(rows)} tasks ({args.backend}); wrote {out}/"
         "{env.json, task-K.json, task-K.png, overview.png, summary.json}"
     )
     return 0

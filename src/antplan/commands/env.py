@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from antplan.commands._flags import add_domain_option
+
 DESCRIPTION = """\
 Blockworld environments (paper section VI): procedurally generated from an integer seed.
 
@@ -71,6 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="generator configuration (default: the built-in one)",
     )
     new.add_argument("-o", "--output", required=True, metavar="ENV.json", help="output file")
+    add_domain_option(new)
     new.set_defaults(func=run_new)
 
     show = sub.add_parser(
@@ -92,41 +95,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.set_defaults(func=run_show)
 
 
-def describe(env) -> str:
-    """A one-line summary of an environment."""
-    n_white = sum(b.colour == "white" for b in env.blocks)
-    names = [r.name for r in env.regions]
-    return (
-        f"environment {env.seed}: {len(env.regions)} regions ({', '.join(names)}),"
-        f" {env.n_locations} locations, {len(env.blocks)} blocks ({n_white} white),"
-        f" {len(env.obstacles)} obstacles, {len(env.tasks)} tasks"
-    )
-
-
 def run_new(args: argparse.Namespace) -> int:
+    from antplan.commands._flags import domain_arg
     from antplan.core.errors import AntplanError
     from antplan.core.io import load_with, write_json_atomic
-    from antplan.domains.blockworld import WorldConfig, generate
 
+    domain = domain_arg(args.domain)
     if args.seed < 0:
         raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
-    config = load_with(args.config, WorldConfig.from_json) if args.config else None
-    env = generate(args.seed, config)
+    config = load_with(args.config, domain.config_from_json) if args.config else None
+    env = domain.generate(args.seed, config)
     write_json_atomic(args.output, env.to_json())
-    print(f"{describe(env)}; wrote {args.output}")
+    print(f"{env.describe()}; wrote {args.output}")
     return 0
 
 
 def run_show(args: argparse.Namespace) -> int:
     from antplan.commands._inputs import load_env, load_plan, load_state
     from antplan.core.errors import AntplanError
-    from antplan.domains.blockworld.render import render_png
+    from antplan.domains import domain_of
 
     env = load_env(args.env)
     state = load_state(env, args.state)
     actions = load_plan(args.plan) if args.plan else []
     try:
-        render_png(args.output, env, state, actions, title=args.title or "auto")
+        domain_of(env).render_png(args.output, env, state, actions, title=args.title or "auto")
     except AntplanError as exc:
         if args.plan:
             raise AntplanError(f"{args.plan}: {exc}") from None

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import sys
-import time
-from pathlib import Path
 
-from antplan.commands._parallel import add_parallel_options, check_workers, env_progress_bar
+from antplan.commands._flags import Deprecated, add_backend_option, add_domain_option
+from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
-Evaluate planners on task sequences (paper section VII, Table I). For every environment seed in
---envs, --sequences sequences of --length tasks drawn from the environment's task distribution;
-every planner sees the same environments, start states (random placement, robot at the start)
-and task sequences. Planners: myopic (optimal plan per task), ap (Alg. 1 with the learned
+Evaluate sequence policies on task sequences (paper section VII, Table I). For every environment
+seed in --envs, --sequences sequences of --length tasks drawn from the environment's task
+distribution; every policy sees the same environments, start states (random placement, robot at
+the start) and task sequences. Policies: myopic (optimal plan per task), ap (Alg. 1 with the learned
 estimate), prep-myopic and prep-ap (after task-free preparation), oracle-ap and oracle-prep
 (the exact V_AP in place of the estimate; --oracle-envs K runs them on the first K environments).
 
@@ -25,8 +23,8 @@ EPILOG = """\
 examples:
   antplan evaluate --model model.pt --envs 20000:20032 --sequences 100 --length 10 -o results
   antplan evaluate --model model.pt --envs 20000:20004 --sequences 10 \\
-      --planners myopic,ap,oracle-ap -o /tmp/results --workers 2
-  antplan evaluate --envs 20000:20002 --planners myopic,oracle-ap --sequences 5 -o /tmp/oracle"""
+      --policies myopic,ap,oracle-ap -o /tmp/results --workers 2
+  antplan evaluate --envs 20000:20002 --policies myopic,oracle-ap --sequences 5 -o /tmp/oracle"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--model",
         default=None,
         metavar="MODEL.pt",
-        help="estimator checkpoint (antplan train); needed by ap and the prep planners",
+        help="estimator checkpoint (antplan train); needed by ap and the prep policies",
     )
     p.add_argument(
         "--envs",
@@ -62,19 +60,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--length", type=int, default=10, metavar="N", help="tasks per sequence (default: 10)"
     )
     p.add_argument(
-        "--planners",
+        "--policies",
         default="myopic,ap,prep-myopic,prep-ap,oracle-ap",
         metavar="LIST",
-        help="comma-separated planners (default: %(default)s)",
+        help="comma-separated sequence policies (default: %(default)s)",
+    )
+    p.add_argument(
+        "--planners",
+        dest="policies",
+        action=Deprecated,
+        new="--policies",
+        metavar="LIST",
+        help="deprecated spelling of --policies",
     )
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="results folder")
+    _add_experiment_options(p)
+    p.set_defaults(func=run)
+
+
+def _add_experiment_options(p: argparse.ArgumentParser) -> None:
+    """Seed, oracle, preparation, backend, world, parallelism and --force options."""
     p.add_argument("--seed", type=int, default=0, help="experiment seed (default: 0)")
     p.add_argument(
         "--oracle-envs",
         type=int,
         default=None,
         metavar="K",
-        help="run the oracle planners on the first K environments only",
+        help="run the oracle policies on the first K environments only",
     )
     p.add_argument(
         "--prep-iterations",
@@ -83,13 +95,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="preparation hill-climbing rounds (default: 200)",
     )
-    p.add_argument(
-        "--planner",
-        dest="backend",
-        default=None,
-        choices=("native", "python", "fd"),
-        help="optimal planner backend (default: native when built, else python)",
-    )
+    add_backend_option(p, "native when built, else python")
+    add_domain_option(p)
     p.add_argument(
         "--config",
         default=None,
@@ -100,80 +107,57 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--force", action="store_true", help="replace results made by another configuration"
     )
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from antplan.commands._flags import cli_errors, domain_arg
+    from antplan.commands._parallel import ShardBars
     from antplan.core.io import load_with
-    from antplan.domains.blockworld.config import WorldConfig
-    from antplan.experiments.datagen import parse_range, resolve_planner
-    from antplan.experiments.evaluate import ExperimentConfig, file_sha256
+    from antplan.experiments.datagen import parse_range, resolve_backend
+    from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
 
-    seeds = parse_range(args.envs)
-    names = tuple(p.strip() for p in args.planners.split(",") if p.strip())
-    cfg = ExperimentConfig(
-        envs=(seeds.start, seeds.stop),
-        sequences=args.sequences,
-        length=args.length,
-        planners=names,
-        model=str(Path(args.model).resolve()) if args.model else None,
-        model_sha256=file_sha256(args.model) if args.model else None,
-        seed=args.seed,
-        oracle_envs=args.oracle_envs,
-        prep_iterations=args.prep_iterations,
-        backend=resolve_planner(args.backend),
-        world=(
-            load_with(args.config, WorldConfig.from_json) if args.config else WorldConfig()
-        ).to_json(),
-    )
-    run_experiment(
-        cfg, Path(args.output), workers=args.workers, scheduler=args.scheduler, force=args.force
-    )
+    domain = domain_arg(args.domain)
+    bars = ShardBars()
+    with cli_errors():
+        seeds = parse_range(args.envs)
+        world = load_with(args.config, domain.config_from_json) if args.config else None
+        cfg = ExperimentConfig(
+            envs=(seeds.start, seeds.stop),
+            sequences=args.sequences,
+            length=args.length,
+            policies=tuple(p.strip() for p in args.policies.split(",") if p.strip()),
+            model=_model_path(args.model),
+            model_sha256=_model_sha256(args.model),
+            seed=args.seed,
+            oracle_envs=args.oracle_envs,
+            prep_iterations=args.prep_iterations,
+            backend=resolve_backend(args.backend, domain.name),
+            world=world.to_json() if world is not None else None,
+            domain=domain.name,
+        )
+        try:
+            summary = run_evaluation(
+                cfg, args.output, args.workers, args.scheduler, force=args.force, progress=bars
+            )
+        finally:
+            bars.close()
+    print(f"antplan evaluate: {summary}")
     return 0
 
 
-def run_experiment(cfg, folder: Path, workers=None, scheduler=None, force=False) -> dict:
-    """Evaluate ``cfg`` into ``folder`` (resumable); print a summary line; return the totals."""
+def _model_path(model: str | None) -> str | None:
+    from pathlib import Path
 
-    from antplan.experiments import evaluate as ev
-    from antplan.experiments.execution import default_workers, run_shards
+    return str(Path(model).resolve()) if model else None
 
-    check_workers(workers)
-    todo = ev.prepare_folder(folder, cfg, force=force)
-    n_workers = 1 if scheduler else min(workers or default_workers(), max(len(todo), 1))
-    print(
-        f"antplan evaluate: {len(cfg.seeds)} environments x {cfg.sequences} sequences x "
-        f"{cfg.length} tasks, planners {','.join(cfg.planners)}; {len(cfg.seeds) - len(todo)} "
-        f"done, {len(todo)} to run on "
-        f"{'scheduler ' + scheduler if scheduler else f'{n_workers} local workers'}",
-        file=sys.stderr,
-    )
-    threads = 1 if (scheduler or n_workers > 1) else None
-    jobs = [ev.ShardJob(str(folder.resolve()), s, cfg.to_json(), threads) for s in todo]
-    totals: dict[str, float] = {}
-    rows = 0
-    t0 = time.perf_counter()
-    bar = env_progress_bar(len(jobs), "evaluate")
 
-    def progress(result: dict) -> None:
-        nonlocal rows
-        rows += result["rows"]
-        for k, v in result["planner_seconds"].items():
-            totals[k] = totals.get(k, 0.0) + v
-        bar.set_postfix_str(f"{rows:,} tasks", refresh=False)
-        bar.update(1)
+def _model_sha256(model: str | None) -> str | None:
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import file_sha256
 
+    if not model:
+        return None
     try:
-        for _ in run_shards(
-            ev.evaluate_shard, jobs, workers=n_workers, scheduler=scheduler, progress=progress
-        ):
-            pass
-    finally:
-        bar.close()
-    wall = time.perf_counter() - t0
-    per = ", ".join(f"{k} {v:.1f} s" for k, v in totals.items())
-    print(
-        f"antplan evaluate: {len(jobs)} environments, {rows:,} task executions in {wall:.1f} s"
-        f" (worker time per planner: {per or 'none'}); results in {folder}"
-    )
-    return {"wall": wall, "rows": rows, "planner_seconds": totals}
+        return file_sha256(model)
+    except AntplanError as exc:
+        raise AntplanError(f"--model {exc}") from None

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 
+from antplan.commands._flags import add_backend_option
+
 DESCRIPTION = """\
 Plan one task optimally from a state of an environment (default: its initial state) and print
-the plan. Planners: fd (Fast Downward, A* with --search, the paper's "astar(hmax())" by
+the plan. Backends (--backend): fd (Fast Downward, A* with --search, the paper's "astar(hmax())" by
 default; "astar(lmcut())" finds the same optimal costs), native (the C++ exact planner, when
 built) and python (its pure-Python reference). The plan is replayed in the simulator before it
 is printed. --json prints {"status", "cost", "actions", "planner", "seconds"}.
@@ -15,9 +17,9 @@ A status other than solved (unsolvable, timeout, out-of-memory, ...) is an error
 EPILOG = """\
 examples:
   antplan plan env.json --task "A:red,B:blue"
-  antplan plan env.json --task A:red --planner fd --search "astar(lmcut())" --json
+  antplan plan env.json --task A:red --backend fd --search "astar(lmcut())" --json
   antplan plan env.json --task-file task.json --state state.json -o plan.json
-  antplan plan env.json --task A:red --planner fd --keep-pddl pddl/ --time-limit 10"""
+  antplan plan env.json --task A:red --backend fd --keep-pddl pddl/ --time-limit 10"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,12 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="STATE.json",
         help="start state (default: the environment's initial state)",
     )
-    p.add_argument(
-        "--planner",
-        choices=("fd", "native", "python"),
-        default=None,
-        help="planner (default: native when built, else fd; fd with --search or --keep-pddl)",
-    )
+    add_backend_option(p, "native when built, else fd; fd with --search or --keep-pddl")
     p.add_argument(
         "--search",
         default=None,
@@ -86,7 +83,7 @@ def planner_options(args: argparse.Namespace, name: str) -> dict:
         value = getattr(args, key)
         if value is not None:
             if name != "fd":
-                raise AntplanError(f"{flag} applies to --planner fd only, not {name}")
+                raise AntplanError(f"{flag} applies to --backend fd only, not {name}")
             options[key] = value
     return options
 
@@ -98,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
     from antplan.commands._inputs import load_env, load_state, task_arg
     from antplan.core.errors import AntplanError
     from antplan.core.io import write_json_atomic
+    from antplan.domains import domain_of
     from antplan.planning import default_planner_name, get_planner
     from antplan.planning.simulate import validate
 
@@ -105,8 +103,9 @@ def run(args: argparse.Namespace) -> int:
     state = load_state(env, args.state)
     task = task_arg(env, args.task, args.task_file)
     fd_only = args.search is not None or args.keep_pddl is not None
-    name = args.planner or ("fd" if fd_only else default_planner_name())
-    planner = get_planner(name, **planner_options(args, name))
+    domain = domain_of(env).name
+    name = args.backend or ("fd" if fd_only else default_planner_name(domain))
+    planner = get_planner(name, domain=domain, **planner_options(args, name))
     goal = task.goal()
     t0 = time.perf_counter()
     result = planner.solve(env, state, goal)
@@ -127,13 +126,20 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(record))
         return 0
-    where = env.place_names[state.robot]
+    _print_plan(
+        env, state, task, result, trace, "the initial state" if args.state is None else args.state
+    )
+    print(f"total cost {result.cost} ({name}, {seconds:.2f} s)")
+    return 0
+
+
+def _print_plan(env, state, task, result, trace, start: str) -> None:
+    """The plan as a table: one line per action with its cost."""
+    where = env.place_names[state.robot]  # the blockworld's robot place (plan's header only)
     print(
-        f"task {task} from {'the initial state' if args.state is None else args.state}"
-        f" (robot at {where}): {len(result.actions)} actions, cost {result.cost}"
+        f"task {task} from {start} (robot at {where}): "
+        f"{len(result.actions)} actions, cost {result.cost}"
     )
     for i, (action, before) in enumerate(zip(result.actions, trace.states, strict=False), 1):
         _, cost = env.apply(before, action)
         print(f"{i:>4}  {' '.join(action):<32} {cost:>5}")
-    print(f"total cost {result.cost} ({name}, {seconds:.2f} s)")
-    return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from antplan.commands._flags import add_domain_option
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -44,21 +45,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_parallel_options(p, "the datagen and evaluation shards")
     p.add_argument("--seed", type=int, default=0, help="training and evaluation seed")
+    add_domain_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from antplan.commands._flags import cli_errors, domain_arg
+    from antplan.commands._parallel import ShardBars
+    from antplan.experiments.execution import check_workers
     from antplan.experiments.reproduce import SCALES, reproduce
 
+    domain = domain_arg(args.domain)
     output = args.output or f"runs/{args.scale}"
-    reproduce(
-        SCALES[args.scale],
-        output,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        seed=args.seed,
-    )
+    bars = ShardBars()
+    with cli_errors():
+        check_workers(args.workers)
+        try:
+            reproduce(
+                SCALES[args.scale],
+                output,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                seed=args.seed,
+                domain=domain.name,
+                progress=bars,
+            )
+        finally:
+            bars.close()
     print((Path(output) / "report" / "table.md").read_text(), end="")
     return 0

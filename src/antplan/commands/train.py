@@ -79,6 +79,14 @@ def run(args: argparse.Namespace) -> int:
         threads=args.threads,
         cache_dir=args.cache_dir,
     )
-    train(config, log=lambda msg: print(f"antplan train: {msg}", file=sys.stderr, flush=True))
+    from tqdm import tqdm
+
+    train(
+        config,
+        log=lambda msg: print(f"antplan train: {msg}", file=sys.stderr, flush=True),
+        progress=lambda steps, desc: tqdm(
+            steps, desc=desc, disable=None, leave=False, mininterval=1.0
+        ),
+    )
     print(config.output)
     return 0

@@ -9,7 +9,7 @@ preparation and the shard encoding of its states.
 
 States and tasks are opaque to the core: a state is any hashable value an env accepts, a task is
 anything with ``goal() -> Goal`` and ``str()`` (its compact, parseable form). The blockworld
-(:mod:`antplan.domains.blockworld`) is the first implementation; ``tests/contract/`` runs every
+package under ``domains`` is the first implementation; ``tests/contract/`` runs every
 registered domain through this protocol.
 """
 
@@ -33,6 +33,9 @@ class Task(Protocol):
 
     def goal(self) -> Goal:
         """The PDDL-level goal the task asks for."""
+
+    def to_json(self) -> dict:
+        """The task as a versioned JSON document (:meth:`Domain.task_from_json` inverts it)."""
 
 
 @dataclass(frozen=True)
@@ -135,22 +138,52 @@ class PlannerSpec:
 
 
 @runtime_checkable
-class GraphEncoder(Protocol):
-    """The state -> graph function of a domain (paper V-C), in batches.
+class GraphBatch(Protocol):
+    """Graphs of ``B`` states of one env, all with the same ``n_nodes`` nodes.
 
-    ``state_graphs(env, states, robot)`` returns an object with ``x`` (float32
-    ``(B, n_nodes, F)``), ``static_edges`` (int64 ``(2, E_s)``, the same for every state of the
-    env), ``dynamic_edges`` (int64 ``(B, 2, E_d)``), ``n_nodes`` and ``graph(b) -> (x, edges)``.
+    State ``b`` has node features ``x[b]`` and edges ``static_edges`` (shared by every state of
+    the env) followed by ``dynamic_edges[b]``. Dynamic edge slots a state does not use hold
+    ``n_nodes`` in both rows (a dummy node): consumers drop them, or point them at a zero row.
+    """
+
+    x: np.ndarray
+    """``(B, n_nodes, F)`` float32 node features."""
+    static_edges: np.ndarray
+    """``(2, E_s)`` int64 ``(src, dst)`` edges shared by every state."""
+    dynamic_edges: np.ndarray
+    """``(B, 2, E_d)`` int64 per-state edges, padded with ``n_nodes``."""
+
+    @property
+    def n_nodes(self) -> int:
+        """Nodes of every graph of the batch."""
+
+    def graph(self, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """State ``b`` as ``(x (n_nodes, F), edge_index (2, E))``, padding dropped."""
+
+
+@runtime_checkable
+class GraphEncoder(Protocol):
+    """The state -> graph function of a domain (paper V-C), one state or many at once.
+
+    Callers (the data set builder, the estimator) pass the env's own decoded states, e.g.
+    ``EnvLabels.states`` of a shard, never shard columns: an encoder that works on arrays
+    derives them from the states itself (the blockworld's vectorised builder does; that is a
+    few percent of reading the shards).
+    ``feature_schema_version`` names the node/edge layout: graph caches and checkpoints record
+    it, and a change must bump it. ``robot`` asks for a robot node where the domain has one.
     """
 
     feature_schema_version: int
     n_features: int
+    """``F``, the node feature columns."""
 
-    def state_graph(self, env: Env, state: State, robot: bool = False) -> tuple[Any, Any]:
-        """One state's ``(x (n_nodes, F) float32, edge_index (2, E) int64)``."""
+    def state_graph(
+        self, env: Env, state: State, robot: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One state's ``(x (n_nodes, F) float32, edge_index (2, E) int64)`` (the reference)."""
 
-    def state_graphs(self, env: Env, states: Sequence[State], robot: bool = False) -> Any:
-        """Many states of one env at once (see the class docstring)."""
+    def state_graphs(self, env: Env, states: Sequence[State], robot: bool = False) -> GraphBatch:
+        """Many states of one env at once, equal graph by graph to :meth:`state_graph`."""
 
 
 @runtime_checkable
@@ -187,6 +220,11 @@ class Domain(Protocol):
         """A picture of ``state`` (and ``actions`` from it) written to ``path``."""
 
     def render_sequence(
-        self, path: Any, env: Env, panels: Sequence[Panel], title: str | None = None
+        self,
+        path: Any,
+        env: Env,
+        panels: Sequence[Panel],
+        title: str | None = None,
+        columns: int = 4,
     ) -> None:
-        """A row of panels (state and plan each) written to ``path``."""
+        """Panels (state and plan each) in rows of ``columns``, written to ``path``."""

@@ -1,34 +1,41 @@
 """Labelled data generation (paper section V-B): states and their anticipatory costs, per seed.
 
-For every environment seed of a range: the environment (``generate(seed, config)``), N random
-states (:func:`sample_states`), the optimal cost of every task from every state and
+For every environment seed of a range: the environment (``domain.generate(seed, config)``), N
+states to label (``env.sample_states(N)``), the optimal cost of every task from every state and
 V_AP = sum_tau P(tau) V*_tau(s) (Eq. 3), written as one shard (:mod:`antplan.anticipation.labels`).
 Shards are independent of each other and of the worker that computes them, so a run can be
 resumed after any interruption and gives the same bytes as an uninterrupted one.
+:func:`run_datagen` is the whole stage (what ``antplan datagen`` and ``reproduce`` call).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
+import logging
 import os
 import re
 import subprocess
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from antplan import __version__
 from antplan.anticipation import labels
-from antplan.core.errors import AntplanError
-from antplan.core.io import atomic_path
-from antplan.domains.blockworld.config import WorldConfig
-from antplan.domains.blockworld.generate import generate
-from antplan.domains.blockworld.world import Env, State
+from antplan.core.errors import AntplanError, first_line
+from antplan.core.io import SHARDS, atomic_path, file_sha256, shard_path
+from antplan.domains import DEFAULT_DOMAIN, get_domain
+from antplan.experiments.execution import (
+    ConfigError,
+    FolderConflict,
+    Progress,
+    check_workers,
+    local_workers,
+    run_stage,
+)
+
+log = logging.getLogger(__name__)
 
 #: Disjoint environment-seed ranges of the three splits (``stop`` exclusive, None = open).
 SPLITS: dict[str, tuple[int, int | None]] = {
@@ -38,7 +45,6 @@ SPLITS: dict[str, tuple[int, int | None]] = {
 }
 ROBOT_POLICY = "random-block"
 """Where a sampled state's robot stands: at the location of a uniformly random block."""
-_STATE_TAG = 0x5747E5
 _RANGE = re.compile(r"^\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
 _TEMP = re.compile(r"^\..+\.tmp$")
 
@@ -46,13 +52,14 @@ _TEMP = re.compile(r"^\..+\.tmp$")
 def parse_range(text: str) -> range:
     """Parse ``START:STOP`` (STOP exclusive, 0 <= START < STOP) into a range of seeds."""
     m = _RANGE.match(text or "")
+    value = f"'{text}'"
     if not m:
-        raise AntplanError(f"--envs '{text}': expected START:STOP with integers, e.g. 0:250")
+        raise ConfigError("envs", value, "expected START:STOP with integers, e.g. 0:250")
     start, stop = int(m.group(1)), int(m.group(2))
     if start < 0 or stop < 0:
-        raise AntplanError(f"--envs '{text}': seeds must be non-negative")
+        raise ConfigError("envs", value, "seeds must be non-negative")
     if stop <= start:
-        raise AntplanError(f"--envs '{text}': STOP must be greater than START (STOP is exclusive)")
+        raise ConfigError("envs", value, "STOP must be greater than START (STOP is exclusive)")
     return range(start, stop)
 
 
@@ -83,16 +90,13 @@ def intended_split(seeds: range, output: str | os.PathLike | None = None) -> str
 def split_warnings(seeds: range, output: str | os.PathLike | None = None) -> list[str]:
     """Warnings for a seed range that reaches into another split than the intended one."""
     split = intended_split(seeds, output)
-    out = []
-    for name, (lo, hi) in SPLITS.items():
-        if name != split and _overlaps(seeds, name):
-            span = f"{lo}-{hi - 1}" if hi is not None else f"{lo}+"
-            out.append(
-                f"warning: --envs {seeds.start}:{seeds.stop} overlaps the {name} split "
-                f"(seeds {span}); {split} environments should come from "
-                f"{_span(split)} so that the splits stay disjoint"
-            )
-    return out
+    return [
+        f"warning: environment seeds {seeds.start}:{seeds.stop} overlap the {name} split "
+        f"(seeds {_span(name)}); {split} environments should come from "
+        f"{_span(split)} so that the splits stay disjoint"
+        for name in SPLITS
+        if name != split and _overlaps(seeds, name)
+    ]
 
 
 def _span(split: str) -> str:
@@ -100,43 +104,37 @@ def _span(split: str) -> str:
     return f"{lo}-{hi - 1}" if hi is not None else f"{lo}+"
 
 
-def sample_states(env: Env, n: int) -> list[State]:
-    """N random states of ``env`` (paper V-B): a uniformly random injective placement of the
-    blocks, the hand empty and the robot at the location of a uniformly random block.
-
-    After any task the robot stands where it placed the last block, so states the anticipatory
-    cost is evaluated at (end states of tasks) look like this. State ``i`` is row ``i`` of an
-    (N, L + 1) uniform matrix from a stream seeded by ``env.seed`` alone: the rank order of its
-    first L entries is a uniform permutation of the locations (the first B hold the blocks),
-    the last entry picks the robot's block. So state ``i`` depends on ``(env.seed, i)`` only,
-    not on N, the order of the work or the worker.
-    """
-    n_loc, n_blocks = env.n_locations, len(env.blocks)
-    rng = np.random.default_rng(np.random.SeedSequence([int(env.seed), _STATE_TAG]))
-    u = rng.random((n, n_loc + 1))
-    blocks = np.argsort(u[:, :n_loc], axis=1, kind="stable")[:, :n_blocks]
-    robot = blocks[
-        np.arange(n), np.minimum((u[:, n_loc] * n_blocks).astype(np.int64), n_blocks - 1)
-    ]
-    return [
-        State(tuple(row), r, -1) for row, r in zip(blocks.tolist(), robot.tolist(), strict=True)
-    ]
-
-
 @dataclass(frozen=True)
 class DatagenConfig:
-    """Everything that determines a data set's bytes (plus the planner, recorded only)."""
+    """Everything that determines a data set's bytes (plus the backend, recorded only).
+
+    ``world`` is the domain's world configuration (``None``: the domain's default).
+    ``domain`` is left out of :meth:`shard_meta` and the manifest while it is the default
+    (``blockworld``), so that folders made before domains existed stay valid and byte-identical;
+    any other domain is recorded.
+    """
 
     seeds: range
     states: int
-    planner: str
-    world: WorldConfig = field(default_factory=WorldConfig)
+    backend: str
+    world: Any = None
+    domain: str = DEFAULT_DOMAIN
+
+    def __post_init__(self) -> None:
+        if self.world is None:
+            object.__setattr__(self, "world", get_domain(self.domain).default_config())
+        if self.states < 1:
+            raise ConfigError("states", self.states, "expected a positive number")
+
+    def _domain_field(self) -> dict[str, str]:
+        return {} if self.domain == DEFAULT_DOMAIN else {"domain": self.domain}
 
     def shard_meta(self) -> dict[str, Any]:
-        """What a shard records about its making and a re-run must match (planner excluded:
-        every planner is exact, so the labels do not depend on it)."""
+        """What a shard records about its making and a re-run must match (backend excluded:
+        every backend is exact, so the labels do not depend on it)."""
         return {
             "antplan": __version__,
+            **self._domain_field(),
             "states": self.states,
             "robot": ROBOT_POLICY,
             "world": self.world.to_json(),
@@ -144,62 +142,51 @@ class DatagenConfig:
 
 
 @dataclass(frozen=True)
-class ShardJob:
+class LabelJob:
     """One unit of work: label environment ``seed`` and write its shard under ``folder``."""
 
     folder: str
     seed: int
     states: int
-    planner: str
+    backend: str
     world: dict
     meta: dict
+    domain: str = DEFAULT_DOMAIN
 
 
-def resolve_planner(name: str | None) -> str:
-    """The planner name a run uses: ``native`` when the extension imports, else ``python``."""
+def resolve_backend(name: str | None, domain: str = DEFAULT_DOMAIN) -> str:
+    """The backend a run uses: ``name``, or the domain's default (the fastest that is built:
+    the blockworld's ``native``, else ``python``); a missing backend fails here, before any
+    work."""
+    from antplan.planning import default_planner_name, get_planner
+    from antplan.planning.registry import planner_specs
+
     if name in (None, "", "default"):
-        try:
-            return resolve_planner("native")
-        except AntplanError:
-            return resolve_planner("python")
-    if name not in ("native", "fd", "python"):
-        raise AntplanError(f"--planner '{name}': expected native, fd or python")
-    if name == "native":
-        from antplan.anticipation.cost import _native_cost_matrix
-
-        if _native_cost_matrix() is None:
-            try:
-                from antplan.domains.blockworld.planners.native import native_module
-
-                native_module()
-                why = "antplan.domains.blockworld.planners.native has no cost_matrix"
-            except (ImportError, AntplanError) as exc:
-                why = str(exc)
-            raise AntplanError(f"--planner native: not available ({why}); or use --planner python")
-    else:
-        from antplan.planning import get_planner
-
-        get_planner(name)  # fails here, before any work, if the backend is missing
+        return default_planner_name(domain)
+    known = list(planner_specs(domain))
+    if name not in known:
+        raise ConfigError("backend", f"'{name}'", f"expected one of {', '.join(known)}")
+    try:
+        get_planner(name, domain=domain)
+    except AntplanError as exc:
+        raise ConfigError("backend", name, f"not available ({first_line(exc)})") from None
     return name
 
 
-def label_shard(job: ShardJob) -> dict[str, Any]:
+def label_shard(job: LabelJob) -> dict[str, Any]:
     """Generate, label and write one environment's shard; return a small summary (picklable,
     top-level: this runs in worker processes and on Dask workers)."""
     from antplan.anticipation.cost import task_costs
+    from antplan.planning import get_planner
 
     t0 = time.perf_counter()
-    env = generate(job.seed, WorldConfig.from_json(job.world))
-    states = sample_states(env, job.states)
+    domain = get_domain(job.domain)
+    env = domain.generate(job.seed, domain.config_from_json(job.world))
+    states = env.sample_states(job.states)
     t1 = time.perf_counter()
-    if job.planner == "native":
-        costs = task_costs(env, states)
-    else:
-        from antplan.planning import get_planner
-
-        costs = task_costs(env, states, get_planner(job.planner))
+    costs = task_costs(env, states, get_planner(job.backend, domain=job.domain))
     t2 = time.perf_counter()
-    labels.write_shard(labels.shard_path(job.folder, job.seed), env, states, costs, job.meta)
+    labels.write_shard(shard_path(job.folder, job.seed), env, states, costs, job.meta)
     t3 = time.perf_counter()
     return {
         "seed": job.seed,
@@ -226,16 +213,16 @@ def git_revision() -> str:
     return rev if out.returncode == 0 and re.fullmatch(r"[0-9a-f]{40}", rev) else "unknown"
 
 
-def prepare_folder(folder: Path) -> None:
+def prepare_data_folder(folder: Path) -> None:
     """Create ``folder/shards`` and prove it writable; remove temp files a killed run left."""
-    shards = folder / labels.SHARDS
+    shards = folder / SHARDS
     try:
         shards.mkdir(parents=True, exist_ok=True)
         probe = shards / f".probe-{os.getpid()}.tmp"
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise AntplanError(f"-o {folder}: cannot write here ({exc.strerror or exc})") from None
+        raise AntplanError(f"{folder}: cannot write here ({exc.strerror or exc})") from None
     for d in (folder, shards):
         for p in d.iterdir():
             if _TEMP.match(p.name) and p.is_file():
@@ -244,29 +231,28 @@ def prepare_folder(folder: Path) -> None:
 
 def pending_seeds(folder: Path, cfg: DatagenConfig, force: bool = False) -> list[int]:
     """Seeds whose shard is still to be made. A finished shard of another configuration or
-    version (or a damaged file in its place) is an error before any work is done, or with
-    ``force`` is redone; then the manifest, which describes the old shards, is removed first."""
+    version (or a damaged file in its place) is a :class:`FolderConflict` before any work is
+    done, or with ``force`` is redone; then the manifest, which describes the old shards, is
+    removed first."""
     todo, replaced = [], []
     expected = {"format": labels.FORMAT_VERSION, **cfg.shard_meta()}
     for seed in cfg.seeds:
-        path = labels.shard_path(folder, seed)
+        path = shard_path(folder, seed)
         if not path.exists():
             todo.append(seed)
             continue
         try:
             meta = labels.shard_metadata(path)
         except AntplanError as exc:
-            problem = f"{exc}; use --force to replace it"
+            conflict = FolderConflict(str(exc), "replace it", other_folder=False)
         else:
             diff = _mismatch(meta, {**expected, "seed": seed})
             if diff is None:
                 continue
-            problem = (
-                f"{path}: made by another configuration or version ({diff}); "
-                "use another -o folder, or --force to replace it"
-            )
+            problem = f"{path}: made by another configuration or version ({diff})"
+            conflict = FolderConflict(problem, "replace it")
         if not force:
-            raise AntplanError(problem)
+            raise conflict
         todo.append(seed)
         replaced.append(seed)
     if replaced:
@@ -284,14 +270,6 @@ def _mismatch(got: dict, expected: dict) -> str | None:
     return None
 
 
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
     """The data set's manifest: configuration, version, git revision and the shard list
     (no timestamps or timings, so it is as reproducible as the shards)."""
@@ -299,32 +277,33 @@ def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
 
     shards = []
     for seed in cfg.seeds:
-        path = labels.shard_path(folder, seed)
-        meta = pq.read_metadata(path)
+        path = shard_path(folder, seed)
         n_tasks = len(labels.read_shard_env_json(path)["tasks"])
         shards.append(
             {
                 "seed": seed,
-                "file": f"{labels.SHARDS}/{labels.shard_name(seed)}",
-                "states": meta.num_rows,
+                "file": path.relative_to(folder).as_posix(),
+                "states": pq.read_metadata(path).num_rows,
                 "tasks": n_tasks,
                 "sha256": file_sha256(path),
             }
         )
+    config = {
+        "envs": [cfg.seeds.start, cfg.seeds.stop],
+        **cfg._domain_field(),
+        "split": split,
+        "states": cfg.states,
+        "planner": cfg.backend,  # the key predates the backend/policy names
+        "robot": ROBOT_POLICY,
+        "world": cfg.world.to_json(),
+    }
     return {
         "schema": labels.MANIFEST_SCHEMA,
         "version": 1,
         "antplan": __version__,
         "git": git_revision(),
         "format": labels.FORMAT_VERSION,
-        "config": {
-            "envs": [cfg.seeds.start, cfg.seeds.stop],
-            "split": split,
-            "states": cfg.states,
-            "planner": cfg.planner,
-            "robot": ROBOT_POLICY,
-            "world": cfg.world.to_json(),
-        },
+        "config": config,
         "environments": len(shards),
         "plans": sum(s["states"] * s["tasks"] for s in shards),
         "shards": shards,
@@ -332,6 +311,7 @@ def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
 
 
 def write_manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
+    """Write ``folder/manifest.json`` (mode 0644) and return it."""
     data = manifest(folder, cfg, split)
     with atomic_path(folder / labels.MANIFEST) as tmp:
         os.chmod(tmp, 0o644)
@@ -339,7 +319,72 @@ def write_manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, An
     return data
 
 
-def jobs(folder: Path, cfg: DatagenConfig, seeds: Iterable[int]) -> list[ShardJob]:
+def label_jobs(folder: Path, cfg: DatagenConfig, seeds: Iterable[int]) -> list[LabelJob]:
+    """One :class:`LabelJob` per seed (absolute folder: workers may run elsewhere)."""
     world, meta = cfg.world.to_json(), cfg.shard_meta()
     root = str(folder.resolve())
-    return [ShardJob(root, s, cfg.states, cfg.planner, world, meta) for s in seeds]
+    return [LabelJob(root, s, cfg.states, cfg.backend, world, meta, cfg.domain) for s in seeds]
+
+
+@dataclass(frozen=True)
+class DatagenSummary:
+    """What :func:`run_datagen` did: shards made, plans, wall and worker time, the manifest."""
+
+    folder: Path
+    made: int
+    plans: int
+    wall: float
+    worker: dict[str, float]
+    manifest: dict[str, Any]
+
+    def __str__(self) -> str:
+        rate = self.plans / self.wall if self.wall > 0 else 0.0
+        w = self.worker
+        return (
+            f"{self.made} environments, {self.plans:,} plans in {self.wall:.1f} s "
+            f"({rate:,.0f} plans/s; worker time: generate {w['generate_s']:.1f} s, "
+            f"plan {w['plan_s']:.1f} s, write {w['write_s']:.1f} s); data set of "
+            f"{self.manifest['environments']} environments, {self.manifest['plans']:,} labels "
+            f"in {self.folder}"
+        )
+
+
+def run_datagen(
+    cfg: DatagenConfig,
+    folder: str | os.PathLike,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> DatagenSummary:
+    """Make (or resume) the data set of ``cfg`` in ``folder``: every missing shard, then the
+    manifest. ``workers`` local processes or the Dask ``scheduler`` (see
+    :func:`~antplan.experiments.execution.run_shards`); ``progress`` hears of every shard
+    (stage ``datagen``). Messages go to the ``antplan.experiments.datagen`` logger."""
+    folder = Path(folder)
+    check_workers(workers)
+    for warning in split_warnings(cfg.seeds, folder):
+        log.warning("%s", warning)
+    prepare_data_folder(folder)
+    todo = pending_seeds(folder, cfg, force=force)
+    where = (
+        f"scheduler {scheduler}"
+        if scheduler
+        else f"{local_workers(workers, len(todo))} local workers"
+    )
+    log.info(
+        "%d environments x %d states, planner %s; %d shards already done, %s",
+        len(cfg.seeds),
+        cfg.states,
+        cfg.backend,
+        len(cfg.seeds) - len(todo),
+        f"{len(todo)} to make on {where}" if todo else "nothing to make",
+    )
+    t0 = time.perf_counter()
+    jobs = label_jobs(folder, cfg, todo)
+    results = run_stage("datagen", label_shard, jobs, workers, scheduler, progress)
+    worker = {k: float(sum(r[k] for r in results)) for k in ("generate_s", "plan_s", "write_s")}
+    data = write_manifest(folder, cfg, intended_split(cfg.seeds, folder))
+    wall = time.perf_counter() - t0
+    plans = sum(r["plans"] for r in results)
+    return DatagenSummary(folder, len(todo), plans, wall, worker, data)

@@ -1,43 +1,52 @@
-"""The paper's evaluation (section VII): task sequences solved by each planner, paired.
+"""The paper's evaluation (section VII): task sequences solved by each policy, paired.
 
-For every environment seed, ``sequences`` task sequences of ``length`` tasks; every planner sees
+For every environment seed, ``sequences`` task sequences of ``length`` tasks; every policy sees
 the same environments, start states (a random placement, robot at the start) and task sequences,
 all drawn from streams seeded by ``(seed, env seed, sequence index)``. One row per executed task
 is written to ``OUT/shards/env-<seed:06d>.parquet`` (one shard per environment, atomically);
 ``OUT/config.json`` holds the :class:`ExperimentConfig`. A re-run skips finished shards and
-refuses a folder made with another configuration.
+refuses a folder made with another configuration. :func:`run_evaluation` is the whole stage.
 
 Row columns: ``env`` (int32), ``sequence`` (int32), ``index`` (int16, 0-based task index),
-``planner`` (string), ``task`` (string), ``cost`` (int64, the executed plan's cost),
+``planner`` (string: the policy), ``task`` (string), ``cost`` (int64, the executed plan's cost),
 ``prep_cost`` (int64: the preparation cost of the sequence on its first row, else 0; not charged
 to ``cost``), ``seconds`` (float64: wall time of the decision), ``prep_seconds`` (float64, first
-row only), ``candidates`` (int32: |G_tau| for A.P. planners, 1 for myopic), ``deviated`` (bool:
-the A.P. planner chose another state than the myopic plan's end state).
+row only), ``candidates`` (int32: |G_tau| for A.P. policies, 1 for myopic), ``deviated`` (bool:
+the A.P. policy chose another state than the myopic plan's end state).
 """
 
 from __future__ import annotations
 
 import hashlib
+import logging
+import os
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from antplan import __version__
-from antplan.anticipation.planners import ORACLES, PLANNER_NAMES, make_planner
+from antplan.anticipation.cost import draw_tasks
+from antplan.anticipation.planners import LEARNED, MAX_CANDIDATES, ORACLES, POLICY_NAMES
+from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
-from antplan.core.io import atomic_path, read_json, write_json_atomic
-from antplan.domains.blockworld.config import WorldConfig
-from antplan.domains.blockworld.generate import generate
-from antplan.domains.blockworld.goals import MAX_CANDIDATES
-from antplan.domains.blockworld.tasks import Task
-from antplan.domains.blockworld.world import Env, State
-from antplan.planning.simulate import validate
+from antplan.core.io import SHARDS, atomic_path, read_json, shard_path, write_json_atomic
+from antplan.domains import DEFAULT_DOMAIN, get_domain
+from antplan.experiments.execution import (
+    ConfigError,
+    FolderConflict,
+    Progress,
+    check_workers,
+    local_workers,
+    run_stage,
+)
+from antplan.planning.simulate import simulate, validate
+
+log = logging.getLogger(__name__)
 
 CONFIG = "config.json"
-SHARDS = "shards"
 CONFIG_SCHEMA = "antplan.evaluation"
 META_KEY = b"antplan.evaluation"
 COLUMNS = (
@@ -54,11 +63,18 @@ COLUMNS = (
     "deviated",
 )
 _TAG = 0xE7A1
+_JSON_KEYS = {"policies": "planners"}
+"""Fields whose JSON key is older than their name (config.json and fingerprints keep it)."""
 
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """Everything that determines an evaluation's rows (except the timings)."""
+    """Everything that determines an evaluation's rows (except the timings).
+
+    ``domain`` is left out of :meth:`to_json` (so of ``config.json`` and the fingerprint) while
+    it is the default (``blockworld``): folders made before domains existed stay resumable and
+    byte-identical. ``policies`` is written under its old JSON key ``planners``.
+    """
 
     envs: tuple[int, int] = (20000, 20032)
     """Environment seeds ``[start, stop)`` (evaluation seeds are 20000+)."""
@@ -66,8 +82,8 @@ class ExperimentConfig:
     """Task sequences per environment (the paper: 100)."""
     length: int = 10
     """Tasks per sequence (the paper: 10)."""
-    planners: tuple[str, ...] = ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap")
-    """Sequence planners to run, from ``antplan.anticipation.planners.PLANNER_NAMES``."""
+    policies: tuple[str, ...] = ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap")
+    """Sequence policies to run, from ``antplan.anticipation.planners.POLICY_NAMES``."""
     model: str | None = None
     """Path of the estimator checkpoint (needed by ap, prep-myopic and prep-ap)."""
     model_sha256: str | None = None
@@ -75,42 +91,45 @@ class ExperimentConfig:
     seed: int = 0
     """Experiment seed, mixed with (env seed, sequence index) into every random stream."""
     oracle_envs: int | None = None
-    """Run the oracle planners on the first K environments only (None: on all)."""
+    """Run the oracle policies on the first K environments only (None: on all)."""
     prep_iterations: int = 200
     """Hill-climbing rounds of preparation (the paper: 200)."""
     max_candidates: int = MAX_CANDIDATES
     """Cap on alternate goal states per decision."""
     backend: str = "native"
-    """Optimal planner backend (``native``, ``python`` or ``fd``); every backend is exact."""
-    world: dict = field(default_factory=lambda: WorldConfig().to_json())
-    """World generator configuration (WorldConfig JSON) of the environments."""
+    """Optimal planner backend (blockworld: ``native``, ``python`` or ``fd``); all are exact."""
+    world: dict | None = None
+    """World configuration JSON of the environments (None: the domain's default)."""
+    domain: str = DEFAULT_DOMAIN
+    """The registered domain of the environments."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "envs", tuple(int(x) for x in self.envs))
-        object.__setattr__(self, "planners", tuple(self.planners))
+        object.__setattr__(self, "policies", tuple(self.policies))
+        if self.world is None:
+            default = get_domain(self.domain).default_config().to_json()
+            object.__setattr__(self, "world", default)
         lo, hi = self.envs
         if not 0 <= lo < hi:
-            raise AntplanError(f"--envs {lo}:{hi}: expected 0 <= START < STOP")
-        if self.sequences < 1 or self.length < 1:
-            raise AntplanError("--sequences and --length: expected positive numbers")
-        if self.prep_iterations < 0:
-            raise AntplanError("--prep-iterations: expected a non-negative number")
-        if self.oracle_envs is not None and self.oracle_envs < 0:
-            raise AntplanError("--oracle-envs: expected a non-negative number")
-        unknown = [p for p in self.planners if p not in PLANNER_NAMES]
-        if unknown or not self.planners or len(set(self.planners)) != len(self.planners):
-            raise AntplanError(
-                f"--planners {','.join(self.planners)}: expected distinct names from "
-                f"{', '.join(PLANNER_NAMES)}"
-            )
+            raise ConfigError("envs", f"{lo}:{hi}", "expected 0 <= START < STOP")
+        for name in ("sequences", "length"):
+            if getattr(self, name) < 1:
+                raise ConfigError(name, getattr(self, name), "expected a positive number")
+        for name in ("prep_iterations", "oracle_envs"):
+            if (getattr(self, name) or 0) < 0:
+                raise ConfigError(name, getattr(self, name), "expected a non-negative number")
+        listed = ",".join(self.policies)
+        unknown = [p for p in self.policies if p not in POLICY_NAMES]
+        if unknown or not self.policies or len(set(self.policies)) != len(self.policies):
+            problem = f"expected distinct names from {', '.join(POLICY_NAMES)}"
+            raise ConfigError("policies", listed, problem)
         if self.needs_model and not self.model:
-            raise AntplanError(
-                f"--planners {','.join(self.planners)}: ap, prep-myopic and prep-ap need --model"
-            )
+            learned = f"{', '.join(LEARNED[:-1])} and {LEARNED[-1]}"
+            raise ConfigError("model", "", f"needed by {learned} (policies {listed})")
 
     @property
     def needs_model(self) -> bool:
-        return any(p not in ORACLES and p != "myopic" for p in self.planners)
+        return any(p in LEARNED for p in self.policies)
 
     @property
     def seeds(self) -> range:
@@ -119,22 +138,26 @@ class ExperimentConfig:
     def runs_oracles(self, env_seed: int) -> bool:
         return self.oracle_envs is None or env_seed - self.envs[0] < self.oracle_envs
 
-    def planners_for(self, env_seed: int) -> tuple[str, ...]:
-        return tuple(p for p in self.planners if p not in ORACLES or self.runs_oracles(env_seed))
+    def policies_for(self, env_seed: int) -> tuple[str, ...]:
+        """The policies that run on environment ``env_seed``."""
+        return tuple(p for p in self.policies if p not in ORACLES or self.runs_oracles(env_seed))
 
     def to_json(self) -> dict[str, Any]:
-        data = asdict(self)
-        data["envs"], data["planners"] = list(self.envs), list(self.planners)
+        data = {_JSON_KEYS.get(k, k): v for k, v in asdict(self).items()}
+        data["envs"], data["planners"] = list(self.envs), list(self.policies)
+        if self.domain == DEFAULT_DOMAIN:
+            del data["domain"]
         return data
 
     @classmethod
     def from_json(cls, data: dict) -> ExperimentConfig:
         if not isinstance(data, dict):
             raise AntplanError(f"{CONFIG}: field 'config' must be an object")
-        unknown = sorted(set(data) - {f.name for f in fields(cls)})
+        names = {_JSON_KEYS.get(f.name, f.name): f.name for f in fields(cls)}
+        unknown = sorted(set(data) - set(names))
         if unknown:
             raise AntplanError(f"{CONFIG}: field 'config' has unknown fields {unknown}")
-        return cls(**data)
+        return cls(**{names[k]: v for k, v in data.items()})
 
     def fingerprint(self) -> str:
         """Hash of everything that determines the rows (the model path itself excluded)."""
@@ -142,21 +165,15 @@ class ExperimentConfig:
         data.pop("model")
         return hashlib.sha256(repr(sorted(data.items())).encode()).hexdigest()[:16]
 
-
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    try:
-        with open(path, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-    except OSError as exc:
-        raise AntplanError(f"--model {path}: cannot read ({exc.strerror or exc})") from None
-    return h.hexdigest()
+    def generate(self, env_seed: int) -> Env:
+        """The environment of ``env_seed`` under this configuration's domain and world."""
+        domain = get_domain(self.domain)
+        return domain.generate(env_seed, domain.config_from_json(self.world))
 
 
 # -- seeds ------------------------------------------------------------------------------------
 def sequence_streams(cfg: ExperimentConfig, env_seed: int, sequence: int):
-    """(start-state, task, preparation) generators of one sequence (the same for all planners)."""
+    """(start-state, task, preparation) generators of one sequence (the same for all policies)."""
     ss = np.random.SeedSequence([int(cfg.seed), int(env_seed), int(sequence), _TAG])
     return tuple(np.random.default_rng(s) for s in ss.spawn(3))
 
@@ -165,12 +182,11 @@ def sequence_setup(cfg: ExperimentConfig, env: Env, sequence: int) -> tuple[Stat
     """The start state (random placement, robot at start) and the task sequence."""
     r_state, r_tasks, _ = sequence_streams(cfg, env.seed, sequence)
     start = env.random_state(r_state)
-    probs = np.array([p for _, p in env.tasks], dtype=np.float64)
-    picks = r_tasks.choice(len(env.tasks), size=cfg.length, p=probs / probs.sum())
+    picks = draw_tasks(env, r_tasks, cfg.length)
     return start, [env.tasks[int(k)][0] for k in picks]
 
 
-# -- running planners -------------------------------------------------------------------------
+# -- running policies -------------------------------------------------------------------------
 _ESTIMATORS: dict[str, Any] = {}
 
 
@@ -186,15 +202,13 @@ def load_estimator(path: str | None):
     return _ESTIMATORS[path]
 
 
-def build_planners(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, Any]:
+def build_policies(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, Any]:
+    """The policies ``names`` on the configured backend (the estimator loaded if needed)."""
+    from antplan.anticipation.planners import make_planner
     from antplan.planning import get_planner
 
-    backend = get_planner(cfg.backend)
-    est = (
-        load_estimator(cfg.model)
-        if any(n not in ORACLES and n != "myopic" for n in names)
-        else None
-    )
+    backend = get_planner(cfg.backend, domain=cfg.domain)
+    est = load_estimator(cfg.model) if any(n in LEARNED for n in names) else None
     return {
         n: make_planner(
             n, est, backend, prep_iterations=cfg.prep_iterations, max_candidates=cfg.max_candidates
@@ -205,7 +219,7 @@ def build_planners(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, A
 
 @dataclass
 class SequenceRun:
-    """One planner on one sequence: the preparation (or None) and each task's decision."""
+    """One policy on one sequence: the preparation (or None) and each task's decision."""
 
     start: State
     tasks: list[Task]
@@ -215,32 +229,38 @@ class SequenceRun:
     seconds: list[float]
 
 
+def _prepare(env: Env, policy, start: State, prep_rng, prep_cache: dict | None):
+    """The policy's preparation from ``start`` and its seconds, shared through ``prep_cache``
+    by policies with the same ``prep_key`` (they would compute the same one)."""
+    key = getattr(policy, "prep_key", policy.name)
+    if prep_cache is not None and key in prep_cache:
+        return prep_cache[key]
+    t0 = time.perf_counter()
+    prep = policy.prepare(env, start, prep_rng)
+    prep_s = time.perf_counter() - t0
+    validate_trace(env, start, prep.actions, prep.state, prep.cost)
+    if prep_cache is not None:
+        prep_cache[key] = (prep, prep_s)
+    return prep, prep_s
+
+
 def run_sequence(
-    env: Env, planner, start: State, tasks: list[Task], prep_rng, prep_cache: dict | None = None
+    env: Env, policy, start: State, tasks: list[Task], prep_rng, prep_cache: dict | None = None
 ) -> SequenceRun:
-    """Prepare (if the planner does), then solve the tasks in order, validating every plan."""
+    """Prepare (if the policy does), then solve the tasks in order, validating every plan."""
     state, prep, prep_s = start, None, 0.0
-    if planner.prepare is not None:
-        key = getattr(planner, "prep_key", planner.name)
-        if prep_cache is not None and key in prep_cache:
-            prep, prep_s = prep_cache[key]
-        else:
-            t0 = time.perf_counter()
-            prep = planner.prepare(env, start, prep_rng)
-            prep_s = time.perf_counter() - t0
-            validate_trace(env, start, prep.actions, prep.state, prep.cost)
-            if prep_cache is not None:
-                prep_cache[key] = (prep, prep_s)
+    if policy.prepare is not None:
+        prep, prep_s = _prepare(env, policy, start, prep_rng, prep_cache)
         state = prep.state
     decisions, seconds = [], []
     for task in tasks:
         t0 = time.perf_counter()
-        d = planner(env, state, task)
+        d = policy(env, state, task)
         seconds.append(time.perf_counter() - t0)
         trace = validate(env, state, d.actions, task.goal())
         if trace.cost != d.cost or trace.end != d.end_state:
             raise AntplanError(
-                f"environment {env.seed}: planner {planner.name} reported cost {d.cost}, "
+                f"environment {env.seed}: policy {policy.name} reported cost {d.cost}, "
                 f"its plan costs {trace.cost}"
             )
         decisions.append(d)
@@ -249,80 +269,51 @@ def run_sequence(
 
 
 def validate_trace(env: Env, state: State, actions, end: State, cost: int) -> None:
-    from antplan.planning.simulate import simulate
-
+    """Raise unless ``actions`` lead from ``state`` to ``end`` at ``cost``."""
     trace = simulate(env, state, actions)
     if trace.end != end or trace.cost != cost:
         raise AntplanError(f"environment {env.seed}: preparation plan does not reach its state")
 
 
-def replay(cfg: ExperimentConfig, env_seed: int, sequence: int, names: tuple[str, ...]):
-    """Re-run ``names`` on one sequence of the experiment (same seeds): {name: SequenceRun}."""
-    env = generate(env_seed, WorldConfig.from_json(cfg.world))
-    planners = build_planners(cfg, names)
+def run_policies(cfg: ExperimentConfig, env: Env, sequence: int, policies: dict[str, Any]):
+    """Every policy of ``policies`` (name -> policy) on one sequence: {name: SequenceRun}."""
     start, tasks = sequence_setup(cfg, env, sequence)
     cache: dict = {}
     out = {}
-    for name in names:
-        prep_rng = sequence_streams(cfg, env_seed, sequence)[2]
-        out[name] = run_sequence(env, planners[name], start, tasks, prep_rng, cache)
-    return env, out
+    for name, policy in policies.items():
+        prep_rng = sequence_streams(cfg, env.seed, sequence)[2]
+        out[name] = run_sequence(env, policy, start, tasks, prep_rng, cache)
+    return out
 
 
-# -- shards -----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ShardJob:
-    """One environment's evaluation (picklable: runs in worker processes and on Dask)."""
-
-    folder: str
-    env_seed: int
-    config: dict
-    torch_threads: int | None = None
+def replay(cfg: ExperimentConfig, env_seed: int, sequence: int, names: tuple[str, ...]):
+    """Re-run ``names`` on one sequence of the experiment (same seeds): (env, {name: run})."""
+    env = cfg.generate(env_seed)
+    return env, run_policies(cfg, env, sequence, build_policies(cfg, names))
 
 
-def shard_path(folder: str | Path, env_seed: int) -> Path:
-    return Path(folder) / SHARDS / f"env-{env_seed:06d}.parquet"
+# -- rows and shards ---------------------------------------------------------------------------
+def add_rows(cols: dict[str, list], env_seed: int, sequence: int, name: str, run: SequenceRun):
+    """Append one row per task of ``run`` to the column lists ``cols``."""
+    prep_cost = run.preparation.cost if run.preparation is not None else 0
+    for i, (task, d, sec) in enumerate(zip(run.tasks, run.decisions, run.seconds, strict=True)):
+        cols["env"].append(env_seed)
+        cols["sequence"].append(sequence)
+        cols["index"].append(i)
+        cols["planner"].append(name)
+        cols["task"].append(str(task))
+        cols["cost"].append(d.cost)
+        cols["prep_cost"].append(prep_cost if i == 0 else 0)
+        cols["seconds"].append(sec)
+        cols["prep_seconds"].append(run.prep_seconds if i == 0 else 0.0)
+        cols["candidates"].append(int(d.stats.get("candidates", 1)))
+        cols["deviated"].append(bool(d.stats.get("chosen", 0)))
 
 
-def evaluate_shard(job: ShardJob) -> dict[str, Any]:
-    """Run every planner on every sequence of one environment; write its shard atomically."""
+def rows_table(cols: dict[str, list], fingerprint: str):
+    """The rows as a pyarrow table of the documented column types, tagged with ``fingerprint``."""
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
-    if job.torch_threads:
-        try:
-            import torch
-
-            torch.set_num_threads(job.torch_threads)
-        except ImportError:
-            pass
-    cfg = ExperimentConfig.from_json(job.config)
-    t0 = time.perf_counter()
-    env = generate(job.env_seed, WorldConfig.from_json(cfg.world))
-    names = cfg.planners_for(job.env_seed)
-    planners = build_planners(cfg, names)
-    cols: dict[str, list] = {c: [] for c in COLUMNS}
-    per_planner = dict.fromkeys(names, 0.0)
-    for s in range(cfg.sequences):
-        start, tasks = sequence_setup(cfg, env, s)
-        cache: dict = {}
-        for name in names:
-            prep_rng = sequence_streams(cfg, job.env_seed, s)[2]
-            run = run_sequence(env, planners[name], start, tasks, prep_rng, cache)
-            prep_cost = run.preparation.cost if run.preparation is not None else 0
-            for i, (task, d, sec) in enumerate(zip(tasks, run.decisions, run.seconds, strict=True)):
-                cols["env"].append(job.env_seed)
-                cols["sequence"].append(s)
-                cols["index"].append(i)
-                cols["planner"].append(name)
-                cols["task"].append(str(task))
-                cols["cost"].append(d.cost)
-                cols["prep_cost"].append(prep_cost if i == 0 else 0)
-                cols["seconds"].append(sec)
-                cols["prep_seconds"].append(run.prep_seconds if i == 0 else 0.0)
-                cols["candidates"].append(int(d.stats.get("candidates", 1)))
-                cols["deviated"].append(bool(d.stats.get("chosen", 0)))
-            per_planner[name] += sum(run.seconds) + run.prep_seconds
     types = {
         "env": pa.int32(),
         "sequence": pa.int32(),
@@ -337,20 +328,59 @@ def evaluate_shard(job: ShardJob) -> dict[str, Any]:
         "deviated": pa.bool_(),
     }
     table = pa.table({c: pa.array(cols[c], type=types[c]) for c in COLUMNS})
-    table = table.replace_schema_metadata({META_KEY: cfg.fingerprint().encode()})
-    path = shard_path(job.folder, job.env_seed)
-    with atomic_path(path) as tmp:
+    return table.replace_schema_metadata({META_KEY: fingerprint.encode()})
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    """One environment's evaluation (picklable: runs in worker processes and on Dask)."""
+
+    folder: str
+    env_seed: int
+    config: dict
+    torch_threads: int | None = None
+
+
+def _set_torch_threads(n: int | None) -> None:
+    if n:
+        try:
+            import torch
+
+            torch.set_num_threads(n)
+        except ImportError:
+            pass
+
+
+def evaluate_shard(job: EvalJob) -> dict[str, Any]:
+    """Run every policy on every sequence of one environment; write its shard atomically."""
+    import pyarrow.parquet as pq
+
+    _set_torch_threads(job.torch_threads)
+    cfg = ExperimentConfig.from_json(job.config)
+    t0 = time.perf_counter()
+    env = cfg.generate(job.env_seed)
+    names = cfg.policies_for(job.env_seed)
+    policies = build_policies(cfg, names)
+    cols: dict[str, list] = {c: [] for c in COLUMNS}
+    per_policy = dict.fromkeys(names, 0.0)
+    for s in range(cfg.sequences):
+        for name, run in run_policies(cfg, env, s, policies).items():
+            add_rows(cols, job.env_seed, s, name, run)
+            per_policy[name] += sum(run.seconds) + run.prep_seconds
+    table = rows_table(cols, cfg.fingerprint())
+    with atomic_path(shard_path(job.folder, job.env_seed)) as tmp:
         pq.write_table(table, tmp, compression="zstd")
     return {
         "env": job.env_seed,
         "rows": table.num_rows,
         "seconds": time.perf_counter() - t0,
-        "planner_seconds": per_planner,
+        "planner_seconds": per_policy,
     }
 
 
 # -- the run folder ---------------------------------------------------------------------------
 def config_document(cfg: ExperimentConfig) -> dict[str, Any]:
+    """The ``config.json`` document of a results folder."""
     from antplan.experiments.datagen import git_revision
 
     return {
@@ -375,23 +405,30 @@ def load_config(folder: str | Path) -> ExperimentConfig:
         raise AntplanError(f"{path}: bad field 'config' ({exc})") from None
 
 
-def prepare_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> list[int]:
-    """Write/check ``config.json``; return the environment seeds still to evaluate."""
+def _check_config(folder: Path, cfg: ExperimentConfig) -> None:
+    """Raise :class:`FolderConflict` if ``folder`` was made with another configuration."""
+    old = load_config(folder)
+    if old.fingerprint() != cfg.fingerprint():
+        new = cfg.to_json()
+        diff = [k for k, v in old.to_json().items() if k != "model" and new.get(k) != v]
+        problem = f"{folder / CONFIG}: made by another configuration (differs in {', '.join(diff)})"
+        raise FolderConflict(problem, "start over")
+
+
+def prepare_results_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> list[int]:
+    """Write/check ``config.json``; return the environment seeds still to evaluate.
+
+    A folder or shard of another configuration is a :class:`FolderConflict` (with ``force``:
+    redone); an unreadable shard is an error whatever ``force`` says (delete it by hand).
+    """
     import pyarrow.parquet as pq
 
-    path = folder / CONFIG
-    if path.exists() and not force:
-        old = load_config(folder)
-        if old.fingerprint() != cfg.fingerprint():
-            diff = [k for k, v in old.to_json().items() if k != "model" and cfg.to_json()[k] != v]
-            raise AntplanError(
-                f"{path}: made by another configuration (differs in {', '.join(diff)}); "
-                "use another -o folder, or --force to start over"
-            )
+    if (folder / CONFIG).exists() and not force:
+        _check_config(folder, cfg)
     try:
         (folder / SHARDS).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise AntplanError(f"-o {folder}: cannot write here ({exc.strerror or exc})") from None
+        raise AntplanError(f"{folder}: cannot write here ({exc.strerror or exc})") from None
     todo = []
     for seed in cfg.seeds:
         shard = shard_path(folder, seed)
@@ -400,13 +437,15 @@ def prepare_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> 
             continue
         try:
             meta = pq.read_schema(shard).metadata or {}
-        except Exception as exc:  # noqa: BLE001 - an unreadable shard is redone
+        except Exception as exc:  # noqa: BLE001 - any reader failure: the shard is damaged
             raise AntplanError(f"{shard}: unreadable ({exc}); delete it and re-run") from None
         if meta.get(META_KEY) != cfg.fingerprint().encode():
             if not force:
-                raise AntplanError(f"{shard}: made by another configuration; use --force")
+                raise FolderConflict(
+                    f"{shard}: made by another configuration", "replace it", other_folder=False
+                )
             todo.append(seed)
-    write_json_atomic(path, config_document(cfg))
+    write_json_atomic(folder / CONFIG, config_document(cfg))
     return todo
 
 
@@ -417,7 +456,7 @@ def load_rows(folder: str | Path) -> dict[str, np.ndarray]:
 
     files = sorted((Path(folder) / SHARDS).glob("env-*.parquet"))
     if not files:
-        raise AntplanError(f"{folder}: no result shards under {SHARDS}/ (run antplan evaluate)")
+        raise AntplanError(f"{folder}: no result shards under {SHARDS}/ (run the evaluation)")
     table = pa.concat_tables([pq.read_table(f) for f in files])
     out = {}
     for c in COLUMNS:
@@ -427,3 +466,62 @@ def load_rows(folder: str | Path) -> dict[str, np.ndarray]:
         else:
             out[c] = col.to_numpy(zero_copy_only=False)
     return out
+
+
+# -- the stage --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EvaluationSummary:
+    """What :func:`run_evaluation` did: environments run, rows, wall and per-policy time."""
+
+    folder: Path
+    environments: int
+    rows: int
+    wall: float
+    planner_seconds: dict[str, float]
+
+    def __str__(self) -> str:
+        per = ", ".join(f"{k} {v:.1f} s" for k, v in self.planner_seconds.items())
+        return (
+            f"{self.environments} environments, {self.rows:,} task executions in "
+            f"{self.wall:.1f} s (worker time per planner: {per or 'none'}); "
+            f"results in {self.folder}"
+        )
+
+
+def run_evaluation(
+    cfg: ExperimentConfig,
+    folder: str | os.PathLike,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> EvaluationSummary:
+    """Evaluate ``cfg`` into ``folder`` (resumable: finished environments are skipped).
+
+    ``workers`` local processes or the Dask ``scheduler``; ``progress`` hears of every
+    environment (stage ``evaluate``). Messages go to the ``antplan.experiments.evaluate`` logger.
+    """
+    folder = Path(folder)
+    check_workers(workers)
+    todo = prepare_results_folder(folder, cfg, force=force)
+    n_workers = 1 if scheduler else local_workers(workers, len(todo))
+    log.info(
+        "%d environments x %d sequences x %d tasks, planners %s; %d done, %d to run on %s",
+        len(cfg.seeds),
+        cfg.sequences,
+        cfg.length,
+        ",".join(cfg.policies),
+        len(cfg.seeds) - len(todo),
+        len(todo),
+        f"scheduler {scheduler}" if scheduler else f"{n_workers} local workers",
+    )
+    threads = 1 if (scheduler or n_workers > 1) else None
+    jobs = [EvalJob(str(folder.resolve()), s, cfg.to_json(), threads) for s in todo]
+    t0 = time.perf_counter()
+    results = run_stage("evaluate", evaluate_shard, jobs, n_workers, scheduler, progress)
+    totals: dict[str, float] = {}
+    for result in results:
+        for k, v in result["planner_seconds"].items():
+            totals[k] = totals.get(k, 0.0) + v
+    wall = time.perf_counter() - t0
+    return EvaluationSummary(folder, len(jobs), sum(r["rows"] for r in results), wall, totals)

@@ -14,7 +14,62 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, first_line
+
+Progress = Callable[[str, int, int, Any], None]
+"""``progress(stage, done, total, result)``: called with ``(stage, 0, total, None)`` before a
+stage's first shard and after each shard with the shard's summary (``done`` of ``total``)."""
+
+#: Plain names of configuration fields, used in library messages (commands use their flags).
+FIELD_NAMES = {
+    "envs": "environment seeds",
+    "states": "states per environment",
+    "workers": "workers",
+    "scheduler": "Dask scheduler",
+    "policies": "policies",
+    "backend": "planner backend",
+    "model": "model",
+    "oracle_envs": "oracle environments",
+    "prep_iterations": "preparation rounds",
+    "domain": "domain",
+}
+
+
+class ConfigError(AntplanError):
+    """A bad value of one configuration field: ``field`` names it, so that a command can say
+    which of its options was wrong (:meth:`named`); the message itself uses plain names."""
+
+    def __init__(self, field: str, value: Any, problem: str):
+        self.field, self.value, self.problem = field, value, problem
+        super().__init__(self.named(FIELD_NAMES.get(field, field)))
+
+    def named(self, name: str) -> str:
+        """The message with ``name`` (e.g. a command-line flag) for the field."""
+        value = "" if self.value in (None, "") else f" {self.value}"
+        return f"{name}{value}: {self.problem}"
+
+
+class FolderConflict(AntplanError):
+    """An output folder holds finished work of another configuration (or a damaged file).
+
+    ``problem`` says what; the remedy is to use another folder (when ``other_folder``) or to
+    pass ``force`` to ``remedy`` (e.g. "replace it").
+    """
+
+    def __init__(self, problem: str, remedy: str, other_folder: bool = True):
+        self.problem, self.remedy, self.other_folder = problem, remedy, other_folder
+        super().__init__(self.advice("another output folder", "force=True"))
+
+    def advice(self, folder: str, force: str) -> str:
+        """The message with the given names for "another folder" and "force"."""
+        other = f"use {folder}, or " if self.other_folder else "use "
+        return f"{self.problem}; {other}{force} to {self.remedy}"
+
+
+def check_workers(workers: int | None) -> None:
+    """Reject a worker count below one (None means the default)."""
+    if workers is not None and workers < 1:
+        raise ConfigError("workers", workers, "expected a positive number")
 
 
 def default_workers() -> int:
@@ -41,8 +96,7 @@ def run_shards(
     called with every result before it is yielded.
     """
     items = list(items)
-    if workers is not None and workers < 1:
-        raise AntplanError(f"--workers: expected a positive number, got {workers}")
+    check_workers(workers)
     if not items:
         return
     if scheduler is not None:
@@ -111,11 +165,11 @@ def _run_dask(fn: Callable, items: list, scheduler: str) -> Iterator[Any]:
     try:
         from dask.distributed import Client, as_completed
     except ImportError as exc:
-        raise AntplanError(f"--scheduler needs dask.distributed ({exc})") from None
+        raise ConfigError("scheduler", scheduler, f"needs dask.distributed ({exc})") from None
     try:
         client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
-        raise AntplanError(f"--scheduler {scheduler}: cannot connect ({_one_line(exc)})") from None
+        raise ConfigError("scheduler", scheduler, f"cannot connect ({first_line(exc)})") from None
     try:
         futures = [client.submit(fn, item, pure=False, retries=0) for item in items]
         try:
@@ -127,6 +181,28 @@ def _run_dask(fn: Callable, items: list, scheduler: str) -> Iterator[Any]:
         client.close()
 
 
-def _one_line(exc: BaseException) -> str:
-    lines = str(exc).strip().splitlines()
-    return lines[0] if lines else type(exc).__name__
+def local_workers(workers: int | None, n_items: int) -> int:
+    """The local processes a run of ``n_items`` uses: ``workers`` (default: the cores), at most
+    one per item and at least one."""
+    return min(workers or default_workers(), max(n_items, 1))
+
+
+def run_stage(
+    stage: str,
+    fn: Callable[[Any], Any],
+    items: Iterable[Any],
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+) -> list[Any]:
+    """:func:`run_shards` for one named stage, reporting to ``progress``; the results in
+    completion order."""
+    items = list(items)
+    if progress is not None:
+        progress(stage, 0, len(items), None)
+    done = []
+    for result in run_shards(fn, items, workers=workers, scheduler=scheduler):
+        done.append(result)
+        if progress is not None:
+            progress(stage, len(done), len(items), result)
+    return done

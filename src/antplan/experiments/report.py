@@ -14,15 +14,18 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
+import logging
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from antplan.anticipation.planners import POLICY_NAMES
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
+
+log = logging.getLogger(__name__)
 
 PAPER = {"myopic": 827.8, "ap": 785.1, "prep-myopic": 779.0, "prep-ap": 735.9}
 """The paper's Table I: average cost per task (32 environments x 100 sequences x 10 tasks)."""
@@ -34,7 +37,8 @@ LABELS = {
     "oracle-ap": "Oracle A.P. (exact V_AP)",
     "oracle-prep": "Oracle Prep + A.P. (exact V_AP)",
 }
-ORDER = ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep")
+ORDER = POLICY_NAMES
+"""The order of policies in tables and figures."""
 N_BOOT = 10_000
 BOOT_SEED = 0
 
@@ -116,75 +120,81 @@ def paired(costs, a: str, b: str) -> tuple[np.ndarray, np.ndarray, list]:
     )
 
 
-def summarise(rows: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Table I (one dict per planner) and the oracle fraction, from the result rows."""
-    costs = sequence_costs(rows)
-    planners = [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER))
-    table = []
-    for p in planners:
-        seqs = costs[p]
-        means = np.array([v.mean() for v in seqs.values()])
-        mask = rows["planner"] == p
-        entry = {
-            "planner": p,
-            "label": LABELS.get(p, p),
-            "environments": len({k[0] for k in seqs}),
-            "sequences": len(seqs),
-            "tasks": int(mask.sum()),
-            "avg_cost": float(rows["cost"][mask].mean()),
-            "ci95": mean_ci(means),
-            "improvement_pct": None,
-            "improvement_lo": None,
-            "improvement_hi": None,
-            "paper_avg_cost": PAPER.get(p),
-            "paper_improvement_pct": (
-                round(100 * (1 - PAPER[p] / PAPER["myopic"]), 1)
-                if p in PAPER and p != "myopic"
-                else None
-            ),
-            "seconds_per_task": float(rows["seconds"][mask].mean()),
-            "candidates_per_task": float(rows["candidates"][mask].mean()),
-            "deviated_fraction": float(rows["deviated"][mask].mean())
-            if "deviated" in rows
-            else None,
-            "prep_cost_per_sequence": float(rows["prep_cost"][mask].sum() / len(seqs)),
-            "prep_seconds_per_sequence": float(rows["prep_seconds"][mask].sum() / len(seqs)),
-            "total_seconds": float(rows["seconds"][mask].sum() + rows["prep_seconds"][mask].sum()),
-        }
-        if p != "myopic" and "myopic" in costs:
-            base, other, keys = paired(costs, "myopic", p)
-            if keys:
-                point, lo, hi = paired_bootstrap(base, other)
-                entry.update(
-                    improvement_pct=point,
-                    improvement_lo=lo,
-                    improvement_hi=hi,
-                    myopic_same_sequences=float(
-                        base.sum() / sum(len(costs["myopic"][k]) for k in keys)
-                    ),
-                )
-        table.append(entry)
-    result: dict[str, Any] = {"table": table, "oracle_fraction": None}
-    if all(p in costs for p in ("myopic", "ap", "oracle-ap")):
-        keys = sorted(set(costs["myopic"]) & set(costs["ap"]) & set(costs["oracle-ap"]))
+def policy_entry(rows: dict[str, np.ndarray], costs, p: str) -> dict[str, Any]:
+    """Table I's row of policy ``p``: costs, interval, improvement over myopic, the paper's."""
+    seqs = costs[p]
+    means = np.array([v.mean() for v in seqs.values()])
+    mask = rows["planner"] == p
+    entry = {
+        "planner": p,
+        "label": LABELS.get(p, p),
+        "environments": len({k[0] for k in seqs}),
+        "sequences": len(seqs),
+        "tasks": int(mask.sum()),
+        "avg_cost": float(rows["cost"][mask].mean()),
+        "ci95": mean_ci(means),
+        "improvement_pct": None,
+        "improvement_lo": None,
+        "improvement_hi": None,
+        "paper_avg_cost": PAPER.get(p),
+        "paper_improvement_pct": (
+            round(100 * (1 - PAPER[p] / PAPER["myopic"]), 1)
+            if p in PAPER and p != "myopic"
+            else None
+        ),
+        "seconds_per_task": float(rows["seconds"][mask].mean()),
+        "candidates_per_task": float(rows["candidates"][mask].mean()),
+        "deviated_fraction": float(rows["deviated"][mask].mean()) if "deviated" in rows else None,
+        "prep_cost_per_sequence": float(rows["prep_cost"][mask].sum() / len(seqs)),
+        "prep_seconds_per_sequence": float(rows["prep_seconds"][mask].sum() / len(seqs)),
+        "total_seconds": float(rows["seconds"][mask].sum() + rows["prep_seconds"][mask].sum()),
+    }
+    if p != "myopic" and "myopic" in costs:
+        base, other, keys = paired(costs, "myopic", p)
         if keys:
-            tot = {
-                p: np.array([costs[p][k].sum() for k in keys], dtype=np.float64)
-                for p in ("myopic", "ap", "oracle-ap")
-            }
-            point, lo, hi = fraction_bootstrap(tot["myopic"], tot["ap"], tot["oracle-ap"])
-            n_tasks = sum(len(costs["myopic"][k]) for k in keys)
-            result["oracle_fraction"] = {
-                "environments": len({k[0] for k in keys}),
-                "sequences": len(keys),
-                "myopic": float(tot["myopic"].sum() / n_tasks),
-                "ap": float(tot["ap"].sum() / n_tasks),
-                "oracle_ap": float(tot["oracle-ap"].sum() / n_tasks),
-                "fraction": point,
-                "lo": lo,
-                "hi": hi,
-            }
-    return result
+            point, lo, hi = paired_bootstrap(base, other)
+            entry.update(
+                improvement_pct=point,
+                improvement_lo=lo,
+                improvement_hi=hi,
+                myopic_same_sequences=float(
+                    base.sum() / sum(len(costs["myopic"][k]) for k in keys)
+                ),
+            )
+    return entry
+
+
+def oracle_fraction(costs) -> dict[str, Any] | None:
+    """The fraction of oracle-ap's improvement that ap achieves, where all three ran."""
+    if not all(p in costs for p in ("myopic", "ap", "oracle-ap")):
+        return None
+    keys = sorted(set(costs["myopic"]) & set(costs["ap"]) & set(costs["oracle-ap"]))
+    if not keys:
+        return None
+    tot = {
+        p: np.array([costs[p][k].sum() for k in keys], dtype=np.float64)
+        for p in ("myopic", "ap", "oracle-ap")
+    }
+    point, lo, hi = fraction_bootstrap(tot["myopic"], tot["ap"], tot["oracle-ap"])
+    n_tasks = sum(len(costs["myopic"][k]) for k in keys)
+    return {
+        "environments": len({k[0] for k in keys}),
+        "sequences": len(keys),
+        "myopic": float(tot["myopic"].sum() / n_tasks),
+        "ap": float(tot["ap"].sum() / n_tasks),
+        "oracle_ap": float(tot["oracle-ap"].sum() / n_tasks),
+        "fraction": point,
+        "lo": lo,
+        "hi": hi,
+    }
+
+
+def summarise(rows: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Table I (one dict per policy) and the oracle fraction, from the result rows."""
+    costs = sequence_costs(rows)
+    policies = [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER))
+    table = [policy_entry(rows, costs, p) for p in policies]
+    return {"table": table, "oracle_fraction": oracle_fraction(costs)}
 
 
 def _fmt(x, digits: int = 1) -> str:
@@ -333,7 +343,8 @@ def pick_example(rows: dict[str, np.ndarray], other: str = "ap") -> tuple[int, i
 def example_png(results: str | Path, rows: dict[str, np.ndarray], path: str | Path) -> str | None:
     """Replay the chosen sequence for myopic and ap (else oracle-ap) and draw its first two
     tasks side by side: one row per planner, the plan of each task drawn on its start state."""
-    from antplan.domains.blockworld.render import Panel, render_sequence
+    from antplan.core.domain import Panel
+    from antplan.domains import domain_of
     from antplan.experiments.evaluate import load_config, replay
 
     present = set(rows["planner"])
@@ -359,7 +370,7 @@ def example_png(results: str | Path, rows: dict[str, np.ndarray], path: str | Pa
             )
             state = d.end_state
         panels.append(Panel(state, (), f"{LABELS[name]}: after 2 tasks, total {total}"))
-    render_sequence(
+    domain_of(env).render_sequence(
         path,
         env,
         panels,
@@ -388,6 +399,6 @@ def write_report(results: str | Path, out: str | Path, example: bool = True) -> 
         try:
             summary["example"] = example_png(results, rows, out / "example.png")
         except AntplanError as exc:  # e.g. the model file has moved: the rest still stands
-            print(f"antplan report: no example figure ({exc})", file=sys.stderr)
+            log.warning("no example figure (%s)", exc)
     write_json_atomic(out / "summary.json", summary)
     return summary

@@ -2,27 +2,33 @@
 
 Stages, each skipped when its output is complete (so an interrupted run resumes):
 
-1. ``data/train`` and ``data/test``: labelled states (``antplan datagen``; resumable per shard).
-2. ``model.pt``: the estimator (``antplan train``), skipped once the checkpoint exists.
-3. ``results/``: the evaluation (:mod:`antplan.experiments.evaluate`; resumable per environment).
+1. ``data/train`` and ``data/test``: labelled states (:func:`~antplan.experiments.datagen.
+   run_datagen`; resumable per shard).
+2. ``model.pt``: the estimator (:func:`antplan.learning.train.train`), skipped once the
+   checkpoint exists.
+3. ``results/``: the evaluation (:func:`~antplan.experiments.evaluate.run_evaluation`;
+   resumable per environment).
 4. ``report/``: Table I, the figures and summary.json (:mod:`antplan.experiments.report`).
 
-The sizes of every scale are in :data:`SCALES`; the stages run through the same code paths as the
-individual commands.
+The sizes of every scale are in :data:`SCALES`. The stages are the library functions the
+individual commands call (never the command line itself); messages go to the ``antplan.*``
+loggers and shard progress to the ``progress`` callback.
 """
 
 from __future__ import annotations
 
-import sys
+import logging
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from antplan.core.errors import AntplanError
-from antplan.core.io import write_json_atomic
+from antplan.anticipation.planners import POLICY_NAMES
+from antplan.core.io import file_sha256, write_json_atomic
+from antplan.domains import DEFAULT_DOMAIN
+from antplan.experiments.execution import Progress
 
-ALL_PLANNERS = ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep")
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -49,8 +55,8 @@ class Scale:
     """Preparation hill-climbing rounds (the paper: 200)."""
     oracle_envs: int | None
     """Oracle planners run on the first K evaluation environments (None: all)."""
-    planners: tuple[str, ...] = ALL_PLANNERS
-    """Planners evaluated."""
+    policies: tuple[str, ...] = POLICY_NAMES
+    """Sequence policies evaluated (``planners`` in ``scale.json``)."""
     budget_s: int = 0
     """The wall-time target on the 2-core reference machine (documentation, not enforced)."""
     workers: int | None = None
@@ -82,13 +88,70 @@ SCALES: dict[str, Scale] = {
 }
 
 
-def _cli(argv: list[str]) -> None:
-    from antplan.cli import main
+def scale_json(scale: Scale, seed: int) -> dict[str, Any]:
+    """``scale.json``: the scale's sizes (``policies`` under its old key ``planners``) and seed."""
+    data = {("planners" if k == "policies" else k): v for k, v in asdict(scale).items()}
+    return {**data, "seed": seed}
 
-    print(f"antplan reproduce: antplan {' '.join(argv)}", file=sys.stderr)
-    code = main(argv)
-    if code != 0:
-        raise AntplanError(f"stage 'antplan {argv[0]}' failed with exit status {code}")
+
+def _datagen_stage(
+    scale: Scale, out: Path, domain: str, workers, scheduler, progress: Progress | None
+) -> None:
+    from antplan.experiments.datagen import DatagenConfig, resolve_backend, run_datagen
+
+    for split, envs in (("train", scale.train_envs), ("test", scale.test_envs)):
+        folder = out / "data" / split
+        if (folder / "manifest.json").exists():
+            continue
+        log.info("datagen of environments %d:%d x %d states into %s", *envs, scale.states, folder)
+        cfg = DatagenConfig(
+            seeds=range(*envs),
+            states=scale.states,
+            backend=resolve_backend(None, domain),
+            domain=domain,
+        )
+        summary = run_datagen(cfg, folder, workers, scheduler, progress=progress)
+        log.info("datagen: %s", summary)
+
+
+def _train_stage(scale: Scale, out: Path, seed: int) -> Path:
+    from antplan.learning.train import TrainConfig, train
+
+    model = out / "model.pt"
+    if not model.exists():
+        log.info("training %d epochs into %s", scale.epochs, model)
+        config = TrainConfig(
+            train=str(out / "data" / "train"),
+            output=str(model),
+            val=str(out / "data" / "test"),
+            epochs=scale.epochs,
+            seed=seed,
+        )
+        train(config, log=logging.getLogger("antplan.learning.train").info)
+    return model
+
+
+def _evaluate_stage(
+    scale: Scale, out: Path, model: Path, seed: int, domain: str, workers, scheduler, progress
+) -> None:
+    from antplan.experiments.datagen import resolve_backend
+    from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
+
+    cfg = ExperimentConfig(
+        envs=scale.eval_envs,
+        sequences=scale.sequences,
+        length=scale.length,
+        policies=scale.policies,
+        model=str(model.resolve()),
+        model_sha256=file_sha256(model),
+        seed=seed,
+        oracle_envs=scale.oracle_envs,
+        prep_iterations=scale.prep_iterations,
+        backend=resolve_backend(None, domain),
+        domain=domain,
+    )
+    summary = run_evaluation(cfg, out / "results", workers, scheduler, progress=progress)
+    log.info("evaluate: %s", summary)
 
 
 def reproduce(
@@ -97,82 +160,42 @@ def reproduce(
     workers: int | None = None,
     scheduler: str | None = None,
     seed: int = 0,
+    domain: str = DEFAULT_DOMAIN,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) every stage of ``scale`` into ``out``; return the report summary."""
-    from antplan.commands.evaluate import run_experiment
-    from antplan.experiments.datagen import resolve_planner
-    from antplan.experiments.evaluate import ExperimentConfig, file_sha256
+    """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
+
+    ``workers`` defaults to the scale's (unless a Dask ``scheduler`` is given); ``progress``
+    hears of every shard of the datagen and evaluate stages.
+    """
     from antplan.experiments.report import write_report
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     workers = workers if workers is not None or scheduler else scale.workers
-    write_json_atomic(out / "scale.json", {**asdict(scale), "seed": seed})
+    write_json_atomic(out / "scale.json", scale_json(scale, seed))
     timings: dict[str, float] = {}
-    par = (["--workers", str(workers)] if workers else []) + (
-        ["--scheduler", scheduler] if scheduler else []
-    )
 
     t = time.perf_counter()
-    for split, envs in (("train", scale.train_envs), ("test", scale.test_envs)):
-        folder = out / "data" / split
-        if not (folder / "manifest.json").exists():
-            _cli(
-                [
-                    "datagen",
-                    "--envs",
-                    f"{envs[0]}:{envs[1]}",
-                    "--states",
-                    str(scale.states),
-                    "-o",
-                    str(folder),
-                    *par,
-                ]
-            )
+    _datagen_stage(scale, out, domain, workers, scheduler, progress)
     timings["datagen"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    model = out / "model.pt"
-    if not model.exists():
-        _cli(
-            [
-                "train",
-                str(out / "data" / "train"),
-                "--val",
-                str(out / "data" / "test"),
-                "-o",
-                str(model),
-                "--epochs",
-                str(scale.epochs),
-                "--seed",
-                str(seed),
-            ]
-        )
+    model = _train_stage(scale, out, seed)
     timings["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    cfg = ExperimentConfig(
-        envs=scale.eval_envs,
-        sequences=scale.sequences,
-        length=scale.length,
-        planners=scale.planners,
-        model=str(model.resolve()),
-        model_sha256=file_sha256(model),
-        seed=seed,
-        oracle_envs=scale.oracle_envs,
-        prep_iterations=scale.prep_iterations,
-        backend=resolve_planner(None),
-    )
-    run_experiment(cfg, out / "results", workers=workers, scheduler=scheduler)
+    _evaluate_stage(scale, out, model, seed, domain, workers, scheduler, progress)
     timings["evaluate"] = time.perf_counter() - t
 
     t = time.perf_counter()
     summary = write_report(out / "results", out / "report")
     timings["report"] = time.perf_counter() - t
     write_json_atomic(out / "timings.json", timings)
-    print(
-        f"antplan reproduce: scale {scale.name} in {out}: "
-        + ", ".join(f"{k} {v:.1f} s" for k, v in timings.items()),
-        file=sys.stderr,
+    log.info(
+        "scale %s in %s: %s",
+        scale.name,
+        out,
+        ", ".join(f"{k} {v:.1f} s" for k, v in timings.items()),
     )
     return summary

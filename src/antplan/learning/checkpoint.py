@@ -1,8 +1,9 @@
 """Model checkpoints: a plain dict saved atomically, loaded with ``weights_only=True``.
 
-Contents: ``format``/``format_version``, ``domain``, ``feature_schema_version`` (of the graphs
-the model was trained on), ``graph`` (graph options, e.g. the robot node), ``model``
-(:class:`~antplan.learning.model.ModelConfig`), ``train`` (the TrainConfig as JSON),
+Contents: ``format``/``format_version``, ``domain`` (the registered domain of the training
+data), ``feature_schema_version`` (of that domain's graphs when the model was trained; loading
+checks it against the domain's encoder now), ``graph`` (graph options, e.g. the robot node),
+``model`` (:class:`~antplan.learning.model.ModelConfig`), ``train`` (the TrainConfig as JSON),
 ``target_scale`` (the model predicts V_AP / target_scale) and ``state_dict``.
 """
 
@@ -15,9 +16,9 @@ from typing import Any
 
 import torch
 
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, first_line
 from antplan.core.io import atomic_path
-from antplan.domains.blockworld.graph import FEATURE_SCHEMA_VERSION
+from antplan.domains import get_domain
 from antplan.learning.model import AntModel, ModelConfig
 
 FORMAT = "antplan.checkpoint"
@@ -29,6 +30,7 @@ class Checkpoint:
     """A loaded checkpoint: the model (eval mode) and what it needs at inference."""
 
     model: AntModel
+    domain: str
     target_scale: float
     robot: bool
     train: dict[str, Any]
@@ -38,16 +40,18 @@ def save_checkpoint(
     path: str | os.PathLike,
     model: AntModel,
     *,
+    domain: str,
     target_scale: float,
     robot: bool,
     train: dict[str, Any],
 ) -> None:
-    """Write the checkpoint atomically (a reader never sees half a file)."""
+    """Write the checkpoint of a model trained on ``domain``'s graphs, atomically (a reader
+    never sees half a file)."""
     data = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
-        "domain": "blockworld",
-        "feature_schema_version": FEATURE_SCHEMA_VERSION,
+        "domain": domain,
+        "feature_schema_version": get_domain(domain).graph.feature_schema_version,
         "graph": {"robot": bool(robot)},
         "model": model.config.to_json(),
         "train": train,
@@ -66,8 +70,9 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     except FileNotFoundError:
         raise AntplanError(f"{path}: no such checkpoint") from None
     except Exception as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
-        raise AntplanError(f"{path}: not a readable antplan checkpoint ({first})") from None
+        raise AntplanError(
+            f"{path}: not a readable antplan checkpoint ({first_line(exc)})"
+        ) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise AntplanError(f"{path}: not an antplan checkpoint (field 'format' != '{FORMAT}')")
     if data.get("format_version") != FORMAT_VERSION:
@@ -75,12 +80,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
             f"{path}: checkpoint format version {data.get('format_version')}, "
             f"this antplan reads {FORMAT_VERSION}"
         )
-    schema = data.get("feature_schema_version")
-    if schema != FEATURE_SCHEMA_VERSION:
-        raise AntplanError(
-            f"{path}: trained on graph feature schema {schema}, this antplan builds schema "
-            f"{FEATURE_SCHEMA_VERSION}; retrain with 'antplan train'"
-        )
+    domain = _check_domain(path, data)
     try:
         config = ModelConfig.from_json(data["model"])
         model = AntModel(config)
@@ -88,7 +88,26 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         scale = float(data["target_scale"])
         robot = bool(data["graph"]["robot"])
     except (KeyError, TypeError, RuntimeError, AntplanError) as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
-        raise AntplanError(f"{path}: damaged checkpoint ({first})") from None
+        raise AntplanError(f"{path}: damaged checkpoint ({first_line(exc)})") from None
     model.eval()
-    return Checkpoint(model=model, target_scale=scale, robot=robot, train=data.get("train", {}))
+    return Checkpoint(
+        model=model, domain=domain, target_scale=scale, robot=robot, train=data.get("train", {})
+    )
+
+
+def _check_domain(path: Path, data: dict) -> str:
+    """The checkpoint's domain, registered and with the feature schema its encoder builds."""
+    domain = data.get("domain")
+    if not isinstance(domain, str):
+        raise AntplanError(f"{path}: damaged checkpoint (field 'domain' is {domain!r})")
+    try:
+        encoder = get_domain(domain).graph
+    except AntplanError as exc:
+        raise AntplanError(f"{path}: checkpoint field 'domain': {exc}") from None
+    schema = data.get("feature_schema_version")
+    if schema != encoder.feature_schema_version:
+        raise AntplanError(
+            f"{path}: trained on {domain} graph feature schema {schema}, this antplan builds "
+            f"schema {encoder.feature_schema_version}; retrain with 'antplan train'"
+        )
+    return domain

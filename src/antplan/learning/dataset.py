@@ -4,11 +4,13 @@
 with per-graph node indices, CSR-style pointers, labels). ``gs[i]`` is a PyTorch Geometric
 ``Data``, so the set works wherever a list of ``Data`` does; :meth:`GraphSet.epoch` lays a whole
 epoch out batch after batch so that a training step only slices contiguous ranges (no per-step
-collate). Graphs come from the domain's vectorised ``state_graphs`` (blockworld: graph.py).
+collate). Graphs come from the vectorised ``state_graphs`` of the data set's domain (its
+:class:`~antplan.core.domain.GraphEncoder`, found through the registry); one data set holds one
+domain.
 
 The cache file ``<cache_dir>/graphs-<fingerprint>.pt`` (default ``cache_dir = <data>/cache``)
-is keyed by a SHA-256 over the shards' names and bytes, the feature schema version and the
-graph options: changed data, schema or options build anew, unchanged ones load the file
+is keyed by a SHA-256 over the shards' names and bytes, the domain's feature schema version and
+the graph options: changed data, schema or options build anew, unchanged ones load the file
 (``torch.load(..., weights_only=True)``; only plain tensors and strings are stored).
 """
 
@@ -16,8 +18,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,10 +28,18 @@ import numpy as np
 import torch
 from torch_geometric.data import Data
 
-from antplan.anticipation.labels import EnvLabels, dataset_shards, read_shard
+from antplan.anticipation.labels import (
+    EnvLabels,
+    dataset_shards,
+    read_shard,
+    read_shard_env_json,
+)
+from antplan.core.domain import GraphEncoder
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path
-from antplan.domains.blockworld import graph as bw_graph
+from antplan.domains import env_from_json, get_domain
+
+log = logging.getLogger(__name__)
 
 CACHE_VERSION = 1
 """Layout of the cache file itself (independent of the feature schema)."""
@@ -48,6 +58,7 @@ class GraphSet:
     y: torch.Tensor  # (G,) float64, V_AP in cost units
     env_seed: torch.Tensor  # (G,) int64
     state_index: torch.Tensor  # (G,) int64, row in the environment's shard
+    domain: str  # the registered domain of every environment (not a tensor: not in _FIELDS)
 
     def __len__(self) -> int:
         return len(self.y)
@@ -120,11 +131,12 @@ def _ranges(starts: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
 
 
 def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
-    """Graphs of every labelled state (vectorised per environment)."""
+    """Graphs of every labelled state (vectorised per environment); one domain only."""
+    domain = _one_domain([el.env.domain for el in labels])
+    encoder = get_domain(domain).graph
     xs, edges, n_nodes, n_edges, ys, seeds, rows = [], [], [], [], [], [], []
     for el in labels:
-        blocks, robots = bw_graph.state_arrays(el.states)
-        g = bw_graph.state_graphs(el.env, None, robot, blocks=blocks, robots=robots)
+        g = encoder.state_graphs(el.env, el.states, robot)
         n_states, n = g.x.shape[0], g.n_nodes
         dyn = g.dynamic_edges
         if (dyn < n).all():
@@ -132,7 +144,7 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
             e = np.concatenate([static, dyn], axis=2)  # (B, 2, E)
             edges.append(e.transpose(1, 0, 2).reshape(2, -1))
             n_edges.append(np.full(n_states, e.shape[2]))
-        else:  # some held block: drop the padding state by state
+        else:  # some padded dynamic slot (blockworld: a held block): drop it state by state
             per = [g.graph(b)[1] for b in range(n_states)]
             edges.extend(per)
             n_edges.append(np.array([p.shape[1] for p in per]))
@@ -141,8 +153,6 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
         ys.append(np.asarray(el.v_ap, dtype=np.float64))
         seeds.append(np.full(n_states, el.env.seed))
         rows.append(np.arange(n_states))
-    if not xs:
-        raise AntplanError("data set has no labelled states")
 
     def ptr(counts: list[np.ndarray]) -> torch.Tensor:
         c = np.concatenate(counts).astype(np.int64)
@@ -156,14 +166,40 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
         y=torch.from_numpy(np.concatenate(ys)),
         env_seed=torch.from_numpy(np.concatenate(seeds).astype(np.int64)),
         state_index=torch.from_numpy(np.concatenate(rows).astype(np.int64)),
+        domain=domain,
     )
 
 
-def fingerprint(shards: Sequence[Path], robot: bool) -> str:
-    """SHA-256 over the shards' names and bytes, the feature schema and the graph options."""
+def _one_domain(names: Sequence[str]) -> str:
+    """The one domain of a data set's environments (an empty set has none)."""
+    if not names:
+        raise AntplanError("data set has no labelled states")
+    mixed = sorted(set(names))
+    if len(mixed) > 1:
+        raise AntplanError(f"data set mixes domains {', '.join(mixed)}; expected one")
+    return names[0]
+
+
+def dataset_domain(shards: Sequence[Path]) -> str:
+    """The domain of a data set, from its first shard's environment (read without the rows)."""
+    if not shards:
+        raise AntplanError("data set has no labelled states")
+    try:
+        env = env_from_json(read_shard_env_json(shards[0]))
+    except (AntplanError, ValueError) as exc:
+        raise AntplanError(f"{shards[0]}: antplan.env metadata: {exc}") from None
+    return env.domain
+
+
+def fingerprint(shards: Sequence[Path], robot: bool, encoder: GraphEncoder) -> str:
+    """SHA-256 over the shards' names and bytes, the feature schema and the graph options.
+
+    The domain itself is not hashed: it is in the shards' bytes (their env JSON), so the
+    blockworld keys stayed what they were before domains existed.
+    """
     h = hashlib.sha256()
     options = {
-        "schema": bw_graph.FEATURE_SCHEMA_VERSION,
+        "schema": encoder.feature_schema_version,
         "robot": bool(robot),
         "cache": CACHE_VERSION,
     }
@@ -185,14 +221,15 @@ def load_graphs(
     Returns ``(graphs, built)``; ``built`` is True when the graphs were built (and cached) now.
     """
     shards = dataset_shards(folder)
-    fp = fingerprint(shards, robot)
+    domain = dataset_domain(shards)
+    fp = fingerprint(shards, robot, get_domain(domain).graph)
     cache = Path(cache_dir) if cache_dir is not None else Path(folder) / "cache"
     path = cache / f"graphs-{fp[:20]}.pt"
     if use_cache and path.is_file():
         try:
             data = torch.load(path, weights_only=True)
             if data.get("fingerprint") == fp:
-                return GraphSet(**{k: data[k] for k in _FIELDS}), False
+                return GraphSet(**{k: data[k] for k in _FIELDS}, domain=domain), False
         except Exception:  # unreadable cache: rebuild it
             pass
     graphs = build_graphs([read_shard(p) for p in shards], robot)
@@ -201,5 +238,5 @@ def load_graphs(
             with atomic_path(path) as tmp:
                 torch.save({"fingerprint": fp, **graphs.to_dict()}, tmp)
         except (AntplanError, OSError) as exc:  # e.g. a read-only data set: go on uncached
-            print(f"antplan: warning: graph cache not written ({exc})", file=sys.stderr)
+            log.warning("graph cache not written (%s)", exc)
     return graphs, True

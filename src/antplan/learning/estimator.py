@@ -4,7 +4,9 @@
 state, computed in batches by :class:`~antplan.learning.fast.FastForward` (the trained PyG
 model's weights, a dense pass that reuses the environment's static graph structure). Results do
 not depend on how states are batched (up to float32 rounding). ``naive(env, states)`` is the
-obvious path, one PyG graph at a time, kept as the reference.
+obvious path, one PyG graph at a time, kept as the reference. Graphs come from the env's
+domain (``domain_of(env).graph``), so one estimator class serves every registered domain; a
+loaded estimator only accepts envs of the domain it was trained on.
 """
 
 from __future__ import annotations
@@ -16,8 +18,9 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from antplan.domains.blockworld import graph as bw_graph
-from antplan.domains.blockworld.world import Env, State
+from antplan.core.domain import Env, GraphBatch, GraphEncoder, State
+from antplan.core.errors import AntplanError
+from antplan.domains import domain_of
 from antplan.learning.checkpoint import load_checkpoint
 from antplan.learning.fast import CHUNK, FastForward, StaticStructure
 from antplan.learning.model import AntModel
@@ -32,8 +35,11 @@ class Estimator:
         target_scale: float = 1.0,
         robot: bool = False,
         threads: int | None = 1,
+        domain: str | None = None,
     ):
         self.model = model.eval()
+        self.domain = domain
+        """The domain the model was trained on (None: any, e.g. an untrained model)."""
         self.target_scale = float(target_scale)
         self.robot = bool(robot)
         self.threads = threads
@@ -47,9 +53,18 @@ class Estimator:
     def load(cls, path: str | os.PathLike, threads: int | None = 1) -> Estimator:
         """Load a checkpoint written by ``antplan train`` (one-line AntplanError if unusable)."""
         ck = load_checkpoint(path)
-        return cls(ck.model, ck.target_scale, ck.robot, threads)
+        return cls(ck.model, ck.target_scale, ck.robot, threads, domain=ck.domain)
 
-    def _structure(self, env: Env, graphs: bw_graph.StateGraphs) -> StaticStructure:
+    def _encoder(self, env: Env) -> GraphEncoder:
+        """The graph encoder of ``env``'s domain, which must be the model's."""
+        if self.domain is not None and env.domain != self.domain:
+            raise AntplanError(
+                f"environment {env.seed} is a {env.domain} env; the model was trained on "
+                f"{self.domain}"
+            )
+        return domain_of(env).graph
+
+    def _structure(self, env: Env, graphs: GraphBatch) -> StaticStructure:
         st = self._static.get(env)
         if st is None:
             st = StaticStructure.from_edges(graphs.n_nodes, graphs.static_edges)
@@ -60,7 +75,7 @@ class Estimator:
         """Estimated V_AP of every state, float64 ``(len(states),)``, cost units."""
         if len(states) == 0:
             return np.zeros(0, dtype=np.float64)
-        graphs = bw_graph.state_graphs(env, states, self.robot)
+        graphs = self._encoder(env).state_graphs(env, states, self.robot)
         with torch.inference_mode(), _threads(self.threads):
             out = self._fast(self._structure(env, graphs), graphs.x, graphs.dynamic_edges, chunk)
         return out.double().numpy() * self.target_scale
@@ -68,10 +83,11 @@ class Estimator:
     def naive(self, env: Env, states: Sequence[State]) -> np.ndarray:
         """The same estimates through the PyG model, one graph per forward call (reference)."""
         out = np.empty(len(states), dtype=np.float64)
+        encoder = self._encoder(env)
         batch = None
         with torch.inference_mode(), _threads(self.threads):
             for i, s in enumerate(states):
-                x, ei = bw_graph.state_graph(env, s, self.robot)
+                x, ei = encoder.state_graph(env, s, self.robot)
                 if batch is None or batch.shape[0] != x.shape[0]:
                     batch = torch.zeros(x.shape[0], dtype=torch.int64)
                 y = self.model(torch.from_numpy(x), torch.from_numpy(ei), batch, 1)

@@ -16,8 +16,9 @@ from __future__ import annotations
 import csv
 import io
 import json
+import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -91,27 +92,25 @@ def predict(model: AntModel, graphs: GraphSet, scale: float) -> np.ndarray:
     return torch.cat(out).numpy() if out else np.zeros(0)
 
 
-def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
-    """Run the training of ``config``; return the quality report (also written as JSON)."""
-    from tqdm import tqdm
+Log = Callable[[str], None]
+Progress = Callable[[Iterable[int], str], Iterable[int]]
+"""Wraps the steps of an epoch (``progress(range(n_steps), "epoch 1/10")``), e.g. a tqdm bar."""
 
+_logger = logging.getLogger(__name__)
+
+
+def train(config: TrainConfig, log: Log | None = None, progress: Progress | None = None) -> dict:
+    """Run the training of ``config``; return the quality report (also written as JSON).
+
+    Messages go to ``log`` (default: the ``antplan.learning.train`` logger at INFO); the steps
+    of each epoch go through ``progress`` when given (the CLI draws a bar with it).
+    """
+    log = log or _logger.info
     threads_before = torch.get_num_threads()
     torch.set_num_threads(config.threads)
     try:
         t0 = time.perf_counter()
-        train_set, built = load_graphs(config.train, config.robot_node, config.cache_dir)
-        log(
-            f"train: {len(train_set)} graphs from {config.train} "
-            f"({'built' if built else 'cached'}, {time.perf_counter() - t0:.1f} s)"
-        )
-        val_set = None
-        if config.val is not None:
-            t1 = time.perf_counter()
-            val_set, built = load_graphs(config.val, config.robot_node, config.cache_dir)
-            log(
-                f"val: {len(val_set)} graphs from {config.val} "
-                f"({'built' if built else 'cached'}, {time.perf_counter() - t1:.1f} s)"
-            )
+        train_set, val_set = _load_data(config, log)
         train_mean = float(train_set.y.mean())
         scale = train_mean if config.normalise_target and train_mean > 0 else 1.0
         torch.manual_seed(config.seed)
@@ -123,34 +122,16 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
         rows = []
         for epoch in range(1, config.epochs + 1):
             te = time.perf_counter()
-            model.train()
-            layout = train_set.epoch(
-                torch.randperm(len(train_set), generator=gen), config.batch_size
+            order = torch.randperm(len(train_set), generator=gen)
+            label = f"epoch {epoch}/{config.epochs}"
+            train_mae = _train_epoch(
+                model, opt, train_set, order, config.batch_size, scale, label, progress
             )
-            y_scaled = (layout.y / scale).float()
-            abs_sum = torch.zeros((), dtype=torch.float64)
-            bar = tqdm(
-                range(len(layout)),
-                desc=f"epoch {epoch}/{config.epochs}",
-                disable=None,
-                leave=False,
-                mininterval=1.0,
-            )
-            for k in bar:
-                x, ei, batch, _ = layout[k]
-                g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
-                pred = model(x, ei, batch, g1 - g0)
-                loss = (pred - y_scaled[g0:g1]).abs().mean()
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                opt.step()
-                abs_sum += loss.detach() * (g1 - g0)
-            train_mae = float(abs_sum) / len(train_set) * scale
             row = {
                 "epoch": epoch,
                 "train_mae": train_mae,
                 "val_mae": None,
-                "seconds": time.perf_counter() - te,
+                "seconds": time.perf_counter() - te,  # the training pass, without validation
             }
             msg = f"epoch {epoch}: train MAE {train_mae:.2f}"
             if val_set is not None:
@@ -160,27 +141,99 @@ def train(config: TrainConfig, log: Callable[[str], None] = print) -> dict:
             log(msg + f" ({row['seconds']:.1f} s)")
             rows.append(row)
         seconds = time.perf_counter() - t0
-        train_json = asdict(config)
-        save_checkpoint(
-            config.output, model, target_scale=scale, robot=config.robot_node, train=train_json
-        )
-        write_json_atomic(config.sidecar(".config.json"), train_json)
-        _write_curve(config, rows)
-        report = {
-            "train_seconds": seconds,
-            "train_states": len(train_set),
-            "train_mean_v_ap": train_mean,
-        }
-        if val_set is not None:
-            val_pred = predict(model, val_set, scale)
-            report["val"] = quality_report(
-                val_pred, val_set.y.numpy(), val_set.env_seed.numpy(), train_mean
-            )
-        write_json_atomic(config.sidecar(".quality.json"), report)
+        report = _write_outputs(config, model, train_set, val_set, scale, rows, seconds)
         log("quality: " + json.dumps(report, sort_keys=False))
         return report
     finally:
         torch.set_num_threads(threads_before)
+
+
+def _load_data(config: TrainConfig, log: Log) -> tuple[GraphSet, GraphSet | None]:
+    """The training graphs and the validation graphs (None without ``config.val``), one domain."""
+    sets = []
+    for name, folder in (("train", config.train), ("val", config.val)):
+        if folder is None:
+            sets.append(None)
+            continue
+        t = time.perf_counter()
+        graphs, built = load_graphs(folder, config.robot_node, config.cache_dir)
+        log(
+            f"{name}: {len(graphs)} graphs from {folder} "
+            f"({'built' if built else 'cached'}, {time.perf_counter() - t:.1f} s)"
+        )
+        sets.append(graphs)
+    train_set, val_set = sets
+    if val_set is not None and val_set.domain != train_set.domain:
+        raise AntplanError(
+            f"{config.val}: a {val_set.domain} data set; the training set {config.train} is "
+            f"{train_set.domain}"
+        )
+    return train_set, val_set
+
+
+def _train_epoch(
+    model: AntModel,
+    opt: torch.optim.Optimizer,
+    train_set: GraphSet,
+    order: torch.Tensor,
+    batch_size: int,
+    scale: float,
+    label: str,
+    progress: Progress | None,
+) -> float:
+    """One pass over ``train_set`` in ``order``, one optimizer step per batch; the MAE (cost
+    units) of the batches' predictions as they were trained."""
+    model.train()
+    layout = train_set.epoch(order, batch_size)
+    y_scaled = (layout.y / scale).float()
+    abs_sum = torch.zeros((), dtype=torch.float64)
+    steps = range(len(layout))
+    for k in progress(steps, label) if progress is not None else steps:
+        x, ei, batch, _ = layout[k]
+        g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
+        pred = model(x, ei, batch, g1 - g0)
+        loss = (pred - y_scaled[g0:g1]).abs().mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        abs_sum += loss.detach() * (g1 - g0)
+    return float(abs_sum) / len(train_set) * scale
+
+
+def _write_outputs(
+    config: TrainConfig,
+    model: AntModel,
+    train_set: GraphSet,
+    val_set: GraphSet | None,
+    scale: float,
+    rows: list[dict],
+    seconds: float,
+) -> dict:
+    """Write the checkpoint and its sidecars (config, curve, quality); return the report."""
+    train_json = asdict(config)
+    save_checkpoint(
+        config.output,
+        model,
+        domain=train_set.domain,
+        target_scale=scale,
+        robot=config.robot_node,
+        train=train_json,
+    )
+    write_json_atomic(config.sidecar(".config.json"), train_json)
+    _write_curve(config, rows)
+    train_mean = float(train_set.y.mean())
+    report = {
+        "train_seconds": seconds,
+        "train_states": len(train_set),
+        "train_mean_v_ap": train_mean,
+    }
+    if val_set is not None:
+        val_pred = predict(model, val_set, scale)
+        report["val"] = quality_report(
+            val_pred, val_set.y.numpy(), val_set.env_seed.numpy(), train_mean
+        )
+    write_json_atomic(config.sidecar(".quality.json"), report)
+    return report
 
 
 def _write_curve(config: TrainConfig, rows: list[dict]) -> None:

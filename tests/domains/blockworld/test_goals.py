@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 
+from antplan.anticipation.planners import MAX_CANDIDATES
 from antplan.domains.blockworld import State, generate
 from antplan.domains.blockworld.goals import alternate_goal_states, manipulated_blocks
 from antplan.planning.simulate import validate
@@ -48,7 +49,8 @@ def test_candidates_are_exactly_the_satisfying_placements_and_include_myopic():
             result = planner.solve(env, state, task.goal())
             end = validate(env, state, result.actions, task.goal()).end
             moved = manipulated_blocks(env, result.actions)
-            cands = alternate_goal_states(env, state, task, end, moved)
+            cands = alternate_goal_states(env, state, task, end, moved, MAX_CANDIDATES)
+            assert cands == env.alternate_goal_states(state, task, result.actions, end, 5000)
             assert cands[0] == end
             assert all(env.satisfies(c, task.goal()) and c.held == -1 for c in cands)
             assert len({c.blocks for c in cands}) == len(cands)
@@ -77,7 +79,7 @@ def test_manipulated_blocks_orders_by_last_place(env):
 def test_no_manipulated_blocks_gives_only_the_end_state(env):
     task = env.tasks[0][0]
     s = env.initial_state
-    assert alternate_goal_states(env, s, task, s, []) == [s]
+    assert alternate_goal_states(env, s, task, s, [], MAX_CANDIDATES) == [s]
 
 
 def test_cap_is_deterministic_and_keeps_myopic_first():

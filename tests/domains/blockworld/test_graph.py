@@ -121,3 +121,25 @@ def test_vectorised_graphs_equal_the_oracle(robot):
         x2, ei2 = g.graph(i)
         assert np.array_equal(x, x2)
         assert sorted(_edges(ei)) == sorted(_edges(ei2)) and ei.shape == ei2.shape
+
+
+def test_the_domain_encoder_is_this_module():
+    from antplan.core.domain import GraphBatch, GraphEncoder
+    from antplan.domains import get_domain
+    from antplan.domains.blockworld import graph
+
+    enc = get_domain("blockworld").graph
+    assert isinstance(enc, GraphEncoder)
+    assert enc.feature_schema_version == graph.FEATURE_SCHEMA_VERSION
+    assert enc.n_features == N_FEATURES
+    env = generate(2)
+    g = enc.state_graphs(env, [env.initial_state])
+    assert isinstance(g, GraphBatch)
+    x, ei = enc.state_graph(env, env.initial_state)
+    assert np.array_equal(g.graph(0)[0], x) and _edges(g.graph(0)[1]) == _edges(ei)
+    # padded dynamic slots hold n_nodes, as the protocol says
+    s = env.initial_state
+    b = list(s.blocks)
+    b[0], where = -1, b[0]
+    g = enc.state_graphs(env, [State(tuple(b), where, 0)])
+    assert (g.dynamic_edges == g.n_nodes).any() and (g.dynamic_edges <= g.n_nodes).all()

@@ -68,10 +68,12 @@ class Blockworld:
 
         return render_png(path, env, state, actions, title=title)
 
-    def render_sequence(self, path, env: Env, panels: Sequence, title: str | None = None) -> None:
+    def render_sequence(
+        self, path, env: Env, panels: Sequence, title: str | None = None, columns: int = 4
+    ) -> None:
         from antplan.domains.blockworld.render import render_sequence
 
-        render_sequence(path, env, panels, title=title)
+        render_sequence(path, env, panels, columns=columns, title=title)
 
 
 DOMAIN = Blockworld()

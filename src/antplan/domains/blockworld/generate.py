@@ -64,63 +64,17 @@ def _place_rect(rng, w, h, size, taken) -> tuple:
 
 
 def _attempt(seed: int, cfg: WorldConfig, rng: np.random.Generator) -> Env:
-    size = cfg.size
-    n_extra = _draw(rng, cfg.extra_regions)
-    extra = [
-        EXTRA_COLOURS[i] for i in sorted(rng.choice(len(EXTRA_COLOURS), n_extra, replace=False))
-    ]
-    colours = ["red", "blue", *extra, "white"]
-    regions, locations, taken = [], [], []
-    pad = cfg.slot_spacing / 2
-    for colour in colours:
-        n = _draw(rng, cfg.white_locations if colour == "white" else cfg.locations_per_region)
-        horizontal = bool(rng.integers(2))
-        long_side = n * cfg.slot_spacing
-        w, h = (long_side, 2 * pad) if horizontal else (2 * pad, long_side)
-        rect = _place_rect(rng, w, h, size, taken)
-        taken.append(rect)
-        members = []
-        for k in range(n):
-            c = pad + k * cfg.slot_spacing
-            xy = (rect[0] + c, rect[1] + pad) if horizontal else (rect[0] + pad, rect[1] + c)
-            members.append(len(locations))
-            locations.append(
-                Location(f"{colour}_{k}", len(regions), (round(xy[0], 1), round(xy[1], 1)))
-            )
-        regions.append(Region(colour, colour, rect, tuple(members)))
-    obstacles = []
-    for _ in range(_draw(rng, cfg.obstacles)):
-        w, h = (float(v) for v in rng.uniform(*cfg.obstacle_side, size=2))
-        rect = _place_rect(rng, w, h, size, taken)
-        taken.append(rect)
-        obstacles.append(rect)
-    start = None
-    for _ in range(200):
-        p = rng.uniform(MARGIN, size - MARGIN, size=2)
-        pt = (round(float(p[0]), 1), round(float(p[1]), 1))
-        if not _overlaps((pt[0], pt[1], pt[0] + 0.1, pt[1] + 0.1), taken, MARGIN):
-            start = pt
-            break
-    if start is None:
-        raise _Retry("no free spot for the robot's start")
-
-    n_loc = len(locations)
-    n_blocks = n_loc - _draw(rng, cfg.free_locations)
-    n_white = min(_draw(rng, cfg.white_blocks), n_blocks - 1)
-    if n_blocks < 2:
-        raise AntplanError("config: fewer than two blocks; add locations or reduce free_locations")
-    non_white = [c for c in colours if c != "white"]
-    block_colours = ["white"] * n_white + [
-        non_white[int(rng.integers(len(non_white)))] for _ in range(n_blocks - n_white)
-    ]
-    order = rng.permutation(n_blocks)
-    blocks = tuple(Block(_block_name(i), block_colours[int(order[i])]) for i in range(n_blocks))
-
+    """One try at a world; the draws happen in a fixed order (regions, obstacles, start,
+    blocks, roadmap, initial state, tasks), so a seed always gives the same world."""
+    regions, locations, taken = _regions(cfg, rng)
+    obstacles = _obstacles(cfg, rng, taken)
+    start = _start(cfg, rng, taken)
+    blocks = _blocks(cfg, rng, [r.colour for r in regions], len(locations))
     places = np.array([loc.xy for loc in locations] + [start], dtype=float)
     dist = roadmap_distances(
         places,
         np.array(obstacles, dtype=float).reshape(-1, 4),
-        size,
+        cfg.size,
         rng,
         cfg.roadmap_samples,
         cfg.roadmap_neighbours,
@@ -138,11 +92,72 @@ def _attempt(seed: int, cfg: WorldConfig, rng: np.random.Generator) -> Env:
         obstacles=tuple(obstacles),
         start=start,
         move_cost=move_cost,
-        initial_state=State((), n_loc),
+        initial_state=State((), len(locations)),
     )
     env.initial_state = env.random_state(rng)
     env.tasks = task_distribution(env, rng)
     return env
+
+
+def _regions(cfg: WorldConfig, rng: np.random.Generator) -> tuple[list, list, list]:
+    """Red, blue, the drawn extra colours and white: each a row of slots, placed apart."""
+    n_extra = _draw(rng, cfg.extra_regions)
+    extra = [
+        EXTRA_COLOURS[i] for i in sorted(rng.choice(len(EXTRA_COLOURS), n_extra, replace=False))
+    ]
+    regions, locations, taken = [], [], []
+    pad = cfg.slot_spacing / 2
+    for colour in ["red", "blue", *extra, "white"]:
+        n = _draw(rng, cfg.white_locations if colour == "white" else cfg.locations_per_region)
+        horizontal = bool(rng.integers(2))
+        long_side = n * cfg.slot_spacing
+        w, h = (long_side, 2 * pad) if horizontal else (2 * pad, long_side)
+        rect = _place_rect(rng, w, h, cfg.size, taken)
+        taken.append(rect)
+        members = []
+        for k in range(n):
+            c = pad + k * cfg.slot_spacing
+            xy = (rect[0] + c, rect[1] + pad) if horizontal else (rect[0] + pad, rect[1] + c)
+            members.append(len(locations))
+            locations.append(
+                Location(f"{colour}_{k}", len(regions), (round(xy[0], 1), round(xy[1], 1)))
+            )
+        regions.append(Region(colour, colour, rect, tuple(members)))
+    return regions, locations, taken
+
+
+def _obstacles(cfg: WorldConfig, rng: np.random.Generator, taken: list) -> list:
+    obstacles = []
+    for _ in range(_draw(rng, cfg.obstacles)):
+        w, h = (float(v) for v in rng.uniform(*cfg.obstacle_side, size=2))
+        rect = _place_rect(rng, w, h, cfg.size, taken)
+        taken.append(rect)
+        obstacles.append(rect)
+    return obstacles
+
+
+def _start(cfg: WorldConfig, rng: np.random.Generator, taken: list) -> tuple[float, float]:
+    for _ in range(200):
+        p = rng.uniform(MARGIN, cfg.size - MARGIN, size=2)
+        pt = (round(float(p[0]), 1), round(float(p[1]), 1))
+        if not _overlaps((pt[0], pt[1], pt[0] + 0.1, pt[1] + 0.1), taken, MARGIN):
+            return pt
+    raise _Retry("no free spot for the robot's start")
+
+
+def _blocks(
+    cfg: WorldConfig, rng: np.random.Generator, colours: list[str], n_loc: int
+) -> tuple[Block, ...]:
+    n_blocks = n_loc - _draw(rng, cfg.free_locations)
+    n_white = min(_draw(rng, cfg.white_blocks), n_blocks - 1)
+    if n_blocks < 2:
+        raise AntplanError("config: fewer than two blocks; add locations or reduce free_locations")
+    non_white = [c for c in colours if c != "white"]
+    block_colours = ["white"] * n_white + [
+        non_white[int(rng.integers(len(non_white)))] for _ in range(n_blocks - n_white)
+    ]
+    order = rng.permutation(n_blocks)
+    return tuple(Block(_block_name(i), block_colours[int(order[i])]) for i in range(n_blocks))
 
 
 def _block_name(i: int) -> str:

@@ -13,9 +13,14 @@ candidate and continues from the end state that plan actually reaches, and the o
 candidates at those actual end states (:mod:`antplan.anticipation.planners`).
 
 Cap. Tasks with many manipulated blocks can have a huge G_tau (k blocks onto f free locations is
-f!/(f-k)!). Beyond :data:`MAX_CANDIDATES` placements we keep pi's end state plus
-``MAX_CANDIDATES - 1`` distinct placements drawn by a random generator seeded from the
-environment seed, the start state and the task (deterministic, same inputs -> same list).
+f!/(f-k)!). Beyond the caller's ``limit`` placements (the A.P. planners pass
+``antplan.anticipation.planners.MAX_CANDIDATES``) we keep pi's end state plus ``limit - 1``
+distinct placements drawn by a random generator seeded from the environment seed, the start
+state and the task (deterministic, same inputs -> same list).
+
+:meth:`Env.alternate_goal_states <antplan.domains.blockworld.world.Env.alternate_goal_states>`
+is the protocol's entry point; it calls :func:`manipulated_blocks` and
+:func:`alternate_goal_states`.
 """
 
 from __future__ import annotations
@@ -28,9 +33,6 @@ import numpy as np
 from antplan.core.types import Action
 from antplan.domains.blockworld.tasks import Task
 from antplan.domains.blockworld.world import Env, State
-
-MAX_CANDIDATES = 5000
-"""Most alternate goal states kept per decision (see the module docstring)."""
 
 
 def manipulated_blocks(env: Env, actions: Sequence[Action]) -> list[int]:
@@ -114,9 +116,10 @@ def alternate_goal_states(
     task: Task,
     plan_end_state: State,
     manipulated: Sequence[int],
-    limit: int = MAX_CANDIDATES,
+    limit: int,
 ) -> list[State]:
-    """G_tau of Alg. 1: pi's end state first, then the other placements that satisfy ``task``.
+    """G_tau of Alg. 1: pi's end state first, then the other placements that satisfy ``task``,
+    at most ``limit`` states in all (see the module docstring for the cap).
 
     ``manipulated`` are the block indices pi picked, in the order of :func:`manipulated_blocks`
     (the last one decides the candidates' robot place). Every returned state satisfies the task,

@@ -178,7 +178,7 @@ def state_graph(env: Env, state: State, robot: bool = False) -> tuple[np.ndarray
     return x, np.array(edges, dtype=np.int64).T.reshape(2, -1)
 
 
-def state_arrays(states: Sequence[State]) -> tuple[np.ndarray, np.ndarray]:
+def _block_robot_arrays(states: Sequence[State]) -> tuple[np.ndarray, np.ndarray]:
     """``(blocks (B, K), robot (B,))`` int64 arrays of a sequence of states (hand-empty or not)."""
     blocks = np.array([s.blocks for s in states], dtype=np.int64)
     robot = np.array([s.robot for s in states], dtype=np.int64)
@@ -200,7 +200,7 @@ def state_graphs(
     """
     lay = _layout(env, robot)
     if states is not None:
-        blocks, robots = state_arrays(states)
+        blocks, robots = _block_robot_arrays(states)
     blocks = np.asarray(blocks, dtype=np.int64)
     robots = np.asarray(robots, dtype=np.int64)
     n_states, n_blocks = blocks.shape

@@ -24,23 +24,8 @@ def domain_text(pick_place_cost: int = 100) -> str:
 
 
 def goal_atoms_pddl(env: Env, goal: Goal) -> list[str]:
-    env.check_goal(goal)
-    out = []
-    for atom in goal.atoms:
-        pred = atom[0].lower()
-        if pred == "in-region":
-            out.append(
-                f"(in-region {env.blocks[env.block(atom[1])].name} "
-                f"{env.regions[env.region(atom[2])].name})"
-            )
-        elif pred == "at":
-            out.append(
-                f"(at {env.blocks[env.block(atom[1])].name} "
-                f"{env.place_names[env.location(atom[2])]})"
-            )
-        elif pred == "hand-empty":
-            out.append("(hand-empty)")
-    return out
+    """The goal's atoms as PDDL, in order, with the environment's spelling (checked)."""
+    return ["(" + " ".join(atom) + ")" for atom in env.goal_spec(goal).atoms]
 
 
 def problem_text(env: Env, state: State, goal: Goal, name: str = "task") -> str:

@@ -16,7 +16,7 @@ from antplan.core.domain import Panel
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path
 from antplan.core.types import Action, InvalidAction
-from antplan.domains.blockworld.world import Env, State
+from antplan.domains.blockworld.world import Env, Region, State
 
 EMPTY_MOVE = "#777777"
 """Colour of moves with an empty hand (drawn dashed)."""
@@ -75,9 +75,6 @@ def draw_scene(
     its place, the start a star. Empty-hand moves are dashed grey arrows, carrying moves
     solid arrows in the carried block's colour; arrows are numbered in plan order.
     """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, Patch, Rectangle
-
     state = env.initial_state if state is None else state
     env.check_state(state)
     moves, end, cost = _moves(env, state, actions)
@@ -85,14 +82,34 @@ def draw_scene(
         title = f"environment {env.seed}"
         if actions:
             title += f": plan of {len(actions)} actions, cost {cost}"
+    # Artists are added in a fixed order: equal z-orders are drawn in insertion order.
+    _draw_frame(ax, env)
+    for region in env.regions:
+        _draw_region(ax, env, region)
+    _draw_slots(ax, env)
+    for i, block in enumerate(env.blocks):
+        loc = state.blocks[i]
+        if loc >= 0:
+            _block_square(ax, env, block.name, block.colour, env.locations[loc].xy)
+    _draw_robot(ax, env, state)
+    _draw_moves(ax, env, moves)
+    if title:
+        ax.set_title(title, fontsize=9)
+    if legend:
+        _draw_legend(ax, bool(moves) if legend_moves is None else legend_moves)
+    return end
+
+
+def _draw_frame(ax, env: Env) -> None:
+    """Axes limits, the world's border and the hatched obstacles."""
+    from matplotlib.patches import Rectangle
+
     size = env.config.size
-    slot = env.config.slot_spacing
     ax.set_xlim(-5, size + 5)
     ax.set_ylim(-5, size + 5)
     ax.set_aspect("equal")
     ax.set_axis_off()
     ax.add_patch(Rectangle((0, 0), size, size, fill=False, ec="#999999", lw=1))
-
     for x0, y0, x1, y1 in env.obstacles:
         ax.add_patch(
             Rectangle(
@@ -100,63 +117,60 @@ def draw_scene(
             )
         )
 
-    for region in env.regions:
-        rgba = env.rgba(region.colour)
-        x0, y0, x1, y1 = region.rect
-        white = region.colour == "white"
-        ax.add_patch(
-            Rectangle(
-                (x0, y0),
-                x1 - x0,
-                y1 - y0,
-                zorder=2,
-                lw=1.5,
-                fc="#f4f4f4" if white else rgba[:3] + (0.22,),
-                ec="#555555" if white else _darker(rgba, 0.8),
-            )
-        )
-        above = y1 + 14 < size
-        ax.text(
-            (x0 + x1) / 2,
-            y1 + 2 if above else y0 - 2,
-            region.name,
-            zorder=6,
-            ha="center",
-            va="bottom" if above else "top",
-            fontsize=7,
-            fontweight="bold",
-            color="#333333" if white else _darker(rgba, 0.75),
-        )
-        # Slot names beside the region, off the blocks: below a row, beside a column.
-        horizontal = (x1 - x0) >= (y1 - y0)
-        for li in region.locations:
-            x, y = env.locations[li].xy
-            if horizontal:
-                low = y0 - 12 > 0 and above
-                ax.text(
-                    x,
-                    y0 - 1.5 if low else y1 + 1.5,
-                    _short(env, li),
-                    zorder=6,
-                    ha="center",
-                    va="top" if low else "bottom",
-                    fontsize=5.5,
-                    color="#444444",
-                )
-            else:
-                right = x1 + 16 < size
-                ax.text(
-                    x1 + 1.5 if right else x0 - 1.5,
-                    y,
-                    _short(env, li),
-                    zorder=6,
-                    ha="left" if right else "right",
-                    va="center",
-                    fontsize=5.5,
-                    color="#444444",
-                )
 
-    half = slot * 0.43
+def _draw_region(ax, env: Env, region: Region) -> None:
+    """A region's tinted rectangle, its name and the short names of its slots."""
+    from matplotlib.patches import Rectangle
+
+    size = env.config.size
+    rgba = env.rgba(region.colour)
+    x0, y0, x1, y1 = region.rect
+    white = region.colour == "white"
+    ax.add_patch(
+        Rectangle(
+            (x0, y0),
+            x1 - x0,
+            y1 - y0,
+            zorder=2,
+            lw=1.5,
+            fc="#f4f4f4" if white else rgba[:3] + (0.22,),
+            ec="#555555" if white else _darker(rgba, 0.8),
+        )
+    )
+    above = y1 + 14 < size
+    ax.text(
+        (x0 + x1) / 2,
+        y1 + 2 if above else y0 - 2,
+        region.name,
+        zorder=6,
+        ha="center",
+        va="bottom" if above else "top",
+        fontsize=7,
+        fontweight="bold",
+        color="#333333" if white else _darker(rgba, 0.75),
+    )
+    # Slot names beside the region, off the blocks: below a row, beside a column.
+    horizontal = (x1 - x0) >= (y1 - y0)
+    low = y0 - 12 > 0 and above
+    right = x1 + 16 < size
+    for li in region.locations:
+        x, y = env.locations[li].xy
+        if horizontal:
+            xy, ha, va = (x, y0 - 1.5 if low else y1 + 1.5), "center", "top" if low else "bottom"
+        else:
+            xy, ha, va = (
+                (x1 + 1.5 if right else x0 - 1.5, y),
+                "left" if right else "right",
+                "center",
+            )
+        ax.text(*xy, _short(env, li), zorder=6, ha=ha, va=va, fontsize=5.5, color="#444444")
+
+
+def _draw_slots(ax, env: Env) -> None:
+    """Every location as a dashed square."""
+    from matplotlib.patches import Rectangle
+
+    half = env.config.slot_spacing * 0.43
     for loc in env.locations:
         x, y = loc.xy
         ax.add_patch(
@@ -172,40 +186,43 @@ def draw_scene(
             )
         )
 
-    side = slot * 0.52
 
-    def block_square(name: str, colour: str, xy, scale: float = 1.0):
-        rgba = env.rgba(colour)
-        s = side * scale
-        white = colour == "white"
-        ax.add_patch(
-            Rectangle(
-                (xy[0] - s / 2, xy[1] - s / 2),
-                s,
-                s,
-                fc=rgba,
-                zorder=5,
-                ec="black" if white else _darker(rgba, 0.7),
-                lw=1.0,
-            )
+def _block_square(ax, env: Env, name: str, colour: str, xy, scale: float = 1.0) -> None:
+    """A block: a square in its colour centred at ``xy`` with its name."""
+    from matplotlib.patches import Rectangle
+
+    rgba = env.rgba(colour)
+    s = env.config.slot_spacing * 0.52 * scale
+    white = colour == "white"
+    ax.add_patch(
+        Rectangle(
+            (xy[0] - s / 2, xy[1] - s / 2),
+            s,
+            s,
+            fc=rgba,
+            zorder=5,
+            ec="black" if white else _darker(rgba, 0.7),
+            lw=1.0,
         )
-        ax.text(
-            xy[0],
-            xy[1] - 1,
-            name,
-            ha="center",
-            va="center",
-            fontsize=8 * scale,
-            fontweight="bold",
-            color=_text_colour(rgba),
-            zorder=6,
-        )
+    )
+    ax.text(
+        xy[0],
+        xy[1] - 1,
+        name,
+        ha="center",
+        va="center",
+        fontsize=8 * scale,
+        fontweight="bold",
+        color=_text_colour(rgba),
+        zorder=6,
+    )
 
-    for i, block in enumerate(env.blocks):
-        loc = state.blocks[i]
-        if loc >= 0:
-            block_square(block.name, block.colour, env.locations[loc].xy)
 
+def _draw_robot(ax, env: Env, state: State) -> None:
+    """The start (a star), the robot (a ring at its place) and the block it holds."""
+    from matplotlib.patches import Circle
+
+    slot = env.config.slot_spacing
     sx, sy = env.start
     ax.plot([sx], [sy], marker="*", ms=10, mfc="white", mec="black", mew=1.0, zorder=6)
     ax.text(sx, sy - 9, "start", ha="center", va="top", fontsize=6, zorder=6)
@@ -213,8 +230,12 @@ def draw_scene(
     ax.add_patch(Circle((rx, ry), slot * 0.62, fill=False, ec=ROBOT, lw=2.2, zorder=7))
     if state.held >= 0:
         held = env.blocks[state.held]
-        block_square(held.name, held.colour, (rx + slot * 0.55, ry + slot * 0.55), scale=0.7)
+        xy = (rx + slot * 0.55, ry + slot * 0.55)
+        _block_square(ax, env, held.name, held.colour, xy, scale=0.7)
 
+
+def _draw_moves(ax, env: Env, moves: Sequence[tuple[int, int, int]]) -> None:
+    """The robot's moves as numbered arcs: dashed grey when empty-handed, else coloured."""
     counts: dict[tuple[int, int], int] = {}
     avoid = [loc.xy for loc in env.locations] + [env.start]
     for n, (a, b, held) in enumerate(moves, start=1):
@@ -247,42 +268,34 @@ def draw_scene(
         mx, my = _label_spot(p, q, rad, avoid)
         avoid.append((mx, my))
         label = str(n) if held < 0 else f"{n}:{env.blocks[held].name}"
-        ax.text(
-            mx,
-            my,
-            label,
-            ha="center",
-            va="center",
-            fontsize=6,
-            zorder=9,
-            bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, lw=0.8),
-        )
+        box = dict(boxstyle="round,pad=0.2", fc="white", ec=colour, lw=0.8)
+        ax.text(mx, my, label, ha="center", va="center", fontsize=6, zorder=9, bbox=box)
 
-    if title:
-        ax.set_title(title, fontsize=9)
-    if legend:
-        handles = [
-            Line2D([], [], color=ROBOT, marker="o", ls="", mfc="none", mew=2, ms=9, label="robot"),
-            Line2D([], [], color="black", marker="*", ls="", mfc="white", ms=9, label="start"),
-            Patch(fc="#d0d0d0", ec="#606060", hatch="///", label="obstacle"),
-            Patch(fill=False, ec="#666666", ls=(0, (2, 1.5)), label="slot k: location REGION_k"),
+
+def _draw_legend(ax, with_moves: bool) -> None:
+    """The legend below the scene (the two kinds of move only when ``with_moves``)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Line2D([], [], color=ROBOT, marker="o", ls="", mfc="none", mew=2, ms=9, label="robot"),
+        Line2D([], [], color="black", marker="*", ls="", mfc="white", ms=9, label="start"),
+        Patch(fc="#d0d0d0", ec="#606060", hatch="///", label="obstacle"),
+        Patch(fill=False, ec="#666666", ls=(0, (2, 1.5)), label="slot k: location REGION_k"),
+    ]
+    if with_moves:
+        handles += [
+            Line2D([], [], color=EMPTY_MOVE, ls=(0, (4, 2.5)), lw=1.1, label="move, hand empty"),
+            Line2D([], [], color="black", lw=2.0, label="move carrying block (N:block)"),
         ]
-        if moves if legend_moves is None else legend_moves:
-            handles += [
-                Line2D(
-                    [], [], color=EMPTY_MOVE, ls=(0, (4, 2.5)), lw=1.1, label="move, hand empty"
-                ),
-                Line2D([], [], color="black", lw=2.0, label="move carrying block (N:block)"),
-            ]
-        ax.legend(
-            handles=handles,
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.01),
-            ncol=min(len(handles), 3),
-            fontsize=6,
-            frameon=False,
-        )
-    return end
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.01),
+        ncol=min(len(handles), 3),
+        fontsize=6,
+        frameon=False,
+    )
 
 
 def _label_spot(p, q, rad: float, avoid: list, clearance: float = 16.0) -> tuple[float, float]:

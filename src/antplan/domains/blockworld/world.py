@@ -18,13 +18,15 @@ import numpy as np
 from antplan.core.domain import Column, Waypoint
 from antplan.core.errors import AntplanError
 from antplan.core.io import Fields
-from antplan.core.types import Action, Goal, InvalidAction
+from antplan.core.types import Action, Atom, Goal, InvalidAction
 from antplan.domains.blockworld.config import RGBA, WorldConfig
+from antplan.domains.blockworld.tasks import Task
 
 ENV_SCHEMA, ENV_VERSION = "antplan.blockworld.env", 1
 STATE_SCHEMA, STATE_VERSION = "antplan.blockworld.state", 1
 _STATE_TAG = 0x5747E5
 """Mixed into the seed of :meth:`Env.sample_states` (keeps its stream apart from others)."""
+_GOAL_SPECS, _MAX_GOAL_SPECS = "blockworld.goal_specs", 20_000
 START = "start"
 """Name of the robot's start place (never a location: nothing can be put there)."""
 
@@ -53,6 +55,23 @@ class Block:
     colour: str
 
 
+@dataclass(frozen=True)
+class GoalSpec:
+    """A blockworld goal resolved to indices (:meth:`Env.goal_spec`).
+
+    ``region[b]``: the region block ``b`` must be in (``in-region`` atoms); ``at[b]``: the
+    location it must be at (``at`` atoms); ``hand_empty``: whether the hand must be empty;
+    ``atoms``: the goal's atoms in order, spelt as the environment spells its names;
+    ``conflict``: why no state satisfies the goal, or ``""``.
+    """
+
+    region: dict[int, int]
+    at: dict[int, int]
+    hand_empty: bool
+    atoms: tuple[Atom, ...]
+    conflict: str = ""
+
+
 @dataclass(frozen=True, slots=True)
 class State:
     """Where every block is, where the robot stands and what it holds.
@@ -79,10 +98,11 @@ class Env:
     start: tuple[float, float]
     move_cost: np.ndarray
     initial_state: State
-    tasks: tuple = ()
+    tasks: tuple[tuple[Task, float], ...] = ()
     """The task distribution: ``((Task, probability), ...)``."""
     memo: dict = field(default_factory=dict, repr=False)
-    """Derived data that planners compile once per environment (keyed by the planner)."""
+    """Derived data computed once per environment (goal specs, planners' compiled problems),
+    keyed by a prefixed name such as ``native.problem``."""
     domain: ClassVar[str] = "blockworld"
 
     # -- names and indices -------------------------------------------------------------------
@@ -195,21 +215,15 @@ class Env:
         return State(tuple(blocks), state.robot, -1), self.config.pick_place_cost
 
     def satisfies(self, state: State, goal: Goal) -> bool:
-        for atom in goal.atoms:
-            pred = atom[0].lower()
-            if pred == "in-region" and len(atom) == 3:
-                loc = state.blocks[self.block(atom[1])]
-                if loc < 0 or self.locations[loc].region != self.region(atom[2]):
-                    return False
-            elif pred == "at" and len(atom) == 3:
-                if state.blocks[self.block(atom[1])] != self.location(atom[2]):
-                    return False
-            elif pred == "hand-empty" and len(atom) == 1:
-                if state.held != -1:
-                    return False
-            else:
-                raise AntplanError(f"goal atom {atom} is not a blockworld goal atom")
-        return True
+        """Whether every atom of ``goal`` holds in ``state`` (a goal no state meets: False)."""
+        spec = self.goal_spec(goal, check=False)
+        if spec.conflict or (spec.hand_empty and state.held != -1):
+            return False
+        blocks = state.blocks
+        for b, r in spec.region.items():
+            if blocks[b] < 0 or self.locations[blocks[b]].region != r:
+                return False
+        return all(blocks[b] == loc for b, loc in spec.at.items())
 
     # -- goals ------------------------------------------------------------------------------
     def state_goal(self, placement: Mapping[str, str] | State) -> Goal:
@@ -232,35 +246,78 @@ class Env:
 
     def check_goal(self, goal: Goal) -> None:
         """Raise :class:`AntplanError` if ``goal`` can be satisfied by no state."""
-        per_region: dict[int, set[int]] = {}
+        self.goal_spec(goal)
+
+    def goal_spec(self, goal: Goal, check: bool = True) -> GoalSpec:
+        """``goal`` resolved to indices: the one reader of blockworld goal atoms.
+
+        Unknown names and atoms other than ``(in-region B R)``, ``(at B L)`` and
+        ``(hand-empty)`` raise :class:`AntplanError`; so does a goal no state can satisfy
+        unless ``check=False`` (then :attr:`GoalSpec.conflict` says why). Cached in ``memo``.
+        """
+        cache = self.memo.setdefault(_GOAL_SPECS, {})
+        spec = cache.get(goal)
+        if spec is None:
+            spec = self._parse_goal(goal)
+            if len(cache) >= _MAX_GOAL_SPECS:
+                cache.clear()
+            cache[goal] = spec
+        if check and spec.conflict:
+            raise AntplanError(spec.conflict)
+        return spec
+
+    def _parse_goal(self, goal: Goal) -> GoalSpec:
+        region: dict[int, int] = {}
         at: dict[int, int] = {}
+        in_region: list[tuple[int, int]] = []
         loc_of: dict[int, int] = {}
+        atoms: list[Atom] = []
+        hand_empty, conflict = False, ""
         for atom in goal.atoms:
             pred = atom[0].lower()
             if pred == "in-region" and len(atom) == 3:
-                per_region.setdefault(self.region(atom[2]), set()).add(self.block(atom[1]))
+                b, r = self.block(atom[1]), self.region(atom[2])
+                in_region.append((b, r))
+                region[b] = r
+                atoms.append((pred, self.blocks[b].name, self.regions[r].name))
             elif pred == "at" and len(atom) == 3:
                 b, loc = self.block(atom[1]), self.location(atom[2])
                 if at.get(b, loc) != loc:
-                    raise AntplanError(f"goal puts block {atom[1]} at two locations")
-                if loc_of.get(loc, b) != b:
-                    raise AntplanError(f"goal puts two blocks at {atom[2]}")
+                    conflict = conflict or f"goal puts block {atom[1]} at two locations"
+                elif loc_of.get(loc, b) != b:
+                    conflict = conflict or f"goal puts two blocks at {atom[2]}"
                 at[b], loc_of[loc] = loc, b
-            elif pred != "hand-empty":
+                atoms.append((pred, self.blocks[b].name, self.place_names[loc]))
+            elif pred == "hand-empty" and len(atom) == 1:
+                hand_empty = True
+                atoms.append((pred,))
+            else:
                 raise AntplanError(f"goal atom {atom} is not a blockworld goal atom")
+        conflict = conflict or self._region_conflict(in_region, at)
+        return GoalSpec(region, at, hand_empty, tuple(atoms), conflict)
+
+    def _region_conflict(self, in_region: list[tuple[int, int]], at: dict[int, int]) -> str:
+        """Why the goal's blocks fit no state: a region over capacity or a block in two."""
+        per_region: dict[int, set[int]] = {}
+        for b, r in in_region:
+            per_region.setdefault(r, set()).add(b)
         for b, loc in at.items():
             per_region.setdefault(self.locations[loc].region, set()).add(b)
         for r, bs in per_region.items():
             cap = len(self.regions[r].locations)
             if len(bs) > cap:
-                raise AntplanError(
+                return (
                     f"goal needs {len(bs)} blocks in region {self.regions[r].name},"
                     f" which holds only {cap}"
                 )
-        for b, loc in at.items():
-            for r, bs in per_region.items():
-                if b in bs and self.locations[loc].region != r:
-                    raise AntplanError(f"goal puts block {self.blocks[b].name} in two regions")
+        regions_of: dict[int, set[int]] = {}
+        for r, bs in per_region.items():
+            for b in bs:
+                regions_of.setdefault(b, set()).add(r)
+        for b in [*at, *regions_of]:
+            if len(regions_of[b]) > 1:
+                return f"goal puts block {self.blocks[b].name} in two regions"
+        return ""
 
     # -- states -----------------------------------------------------------------------------
     def check_state(self, state: State) -> None:
@@ -346,8 +403,7 @@ class Env:
         pick = np.minimum((u[:, n_loc] * n_blocks).astype(np.int64), n_blocks - 1)
         robot = blocks[np.arange(n), pick]
         return [
-            State(tuple(row), r, -1)
-            for row, r in zip(blocks.tolist(), robot.tolist(), strict=True)
+            State(tuple(row), r, -1) for row, r in zip(blocks.tolist(), robot.tolist(), strict=True)
         ]
 
     # -- Alg. 1 candidates and preparation waypoints ----------------------------------------
@@ -435,94 +491,106 @@ class Env:
 
     @classmethod
     def from_json(cls, data: dict) -> Env:
-        from antplan.domains.blockworld.tasks import Task
-
+        """Inverse of :meth:`to_json`, every section checked; errors name the field."""
         f = Fields(data)
         f.check_schema(ENV_SCHEMA, ENV_VERSION)
         config = WorldConfig.from_json(f.get("config", dict))
-        regions_json = f.get("regions", list)
-        locs_json = f.get("locations", list)
-        region_names = [
-            Fields(r, f"regions[{i}]").get("name", str) for i, r in enumerate(regions_json)
-        ]
-        if len(set(region_names)) != len(region_names):
-            raise AntplanError("field 'regions': region names must be unique")
-        locations = []
-        for i, lj in enumerate(locs_json):
-            lf = Fields(lj, f"locations[{i}]")
-            rname = lf.get("region", str)
-            if rname not in region_names:
-                raise AntplanError(f"field 'locations[{i}].region': unknown region '{rname}'")
-            locations.append(
-                Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy"))
-            )
-        loc_names = [loc.name for loc in locations]
-        if len(set(loc_names)) != len(loc_names) or START in loc_names:
-            raise AntplanError("field 'locations': names must be unique and not 'start'")
-        regions = []
-        for i, rj in enumerate(regions_json):
-            rf = Fields(rj, f"regions[{i}]")
-            colour = _colour(rf, "colour")
-            members = []
-            for name in rf.get("locations", list):
-                if name not in loc_names or locations[loc_names.index(name)].region != i:
-                    raise AntplanError(f"field 'regions[{i}].locations': bad location '{name}'")
-                members.append(loc_names.index(name))
-            regions.append(Region(region_names[i], colour, _rect(rf, "rect"), tuple(members)))
-        blocks = []
-        for i, bj in enumerate(f.get("blocks", list)):
-            bf = Fields(bj, f"blocks[{i}]")
-            blocks.append(Block(bf.get("name", str), _colour(bf, "colour")))
-        if len({b.name.lower() for b in blocks}) != len(blocks):
-            raise AntplanError("field 'blocks': block names must be unique")
-        if len(blocks) >= len(locations):
-            raise AntplanError("field 'blocks': need fewer blocks than locations")
+        regions, locations = _layout_from_json(f)
+        blocks = _blocks_from_json(f, len(locations))
         obstacles = tuple(
             _rect(Fields({"rect": o}, f"obstacles[{i}]"), "rect")
             for i, o in enumerate(f.get("obstacles", list))
         )
         places = f.get("places", list)
-        if places != loc_names + [START]:
+        if places != [loc.name for loc in locations] + [START]:
             raise AntplanError("field 'places': must list the locations in order, then 'start'")
-        cost = _cost_matrix(f.get("move_cost", list), len(places))
         env = cls(
             seed=f.get("seed", int),
             config=config,
-            regions=tuple(regions),
-            locations=tuple(locations),
-            blocks=tuple(blocks),
+            regions=regions,
+            locations=locations,
+            blocks=blocks,
             obstacles=obstacles,
             start=_xy(f, "start"),
-            move_cost=cost,
+            move_cost=_cost_matrix(f.get("move_cost", list), len(places)),
             initial_state=State((), 0),
         )
+        initial = f.get("initial_state", dict)
         try:
-            env.initial_state = env.state_from_json(f.get("initial_state", dict))
+            env.initial_state = env.state_from_json(initial)
         except AntplanError as exc:
             raise AntplanError(f"field 'initial_state': {exc}") from None
-        tasks = []
-        for i, tj in enumerate(f.get("tasks", list)):
-            tf = Fields(tj, f"tasks[{i}]")
-            try:
-                task = Task.parse(tf.get("task", str))
-                env.check_task(task)
-            except AntplanError as exc:
-                raise AntplanError(f"field 'tasks[{i}]': {exc}") from None
-            p = tf.get("probability", (int, float))
-            if not 0 <= p <= 1:
-                raise AntplanError(f"field 'tasks[{i}].probability': expected a value in [0, 1]")
-            tasks.append((task, float(p)))
-        if tasks and abs(sum(p for _, p in tasks) - 1.0) > 1e-6:
-            raise AntplanError("field 'tasks': probabilities must sum to 1")
-        env.tasks = tuple(tasks)
+        env.tasks = _tasks_from_json(env, f.get("tasks", list))
         return env
 
-    def check_task(self, task) -> None:
+    def check_task(self, task: Task) -> None:
         """Raise :class:`AntplanError` for unknown names or an unsatisfiable task."""
         self.check_goal(task.goal())
 
     def rgba(self, colour: str) -> tuple[float, float, float, float]:
         return RGBA[colour]
+
+
+def _layout_from_json(f: Fields) -> tuple[tuple[Region, ...], tuple[Location, ...]]:
+    """The ``regions`` and ``locations`` sections, cross-checked."""
+    regions_json = f.get("regions", list)
+    locs_json = f.get("locations", list)
+    region_names = [Fields(r, f"regions[{i}]").get("name", str) for i, r in enumerate(regions_json)]
+    if len(set(region_names)) != len(region_names):
+        raise AntplanError("field 'regions': region names must be unique")
+    locations = []
+    for i, lj in enumerate(locs_json):
+        lf = Fields(lj, f"locations[{i}]")
+        rname = lf.get("region", str)
+        if rname not in region_names:
+            raise AntplanError(f"field 'locations[{i}].region': unknown region '{rname}'")
+        locations.append(Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy")))
+    loc_names = [loc.name for loc in locations]
+    if len(set(loc_names)) != len(loc_names) or START in loc_names:
+        raise AntplanError("field 'locations': names must be unique and not 'start'")
+    regions = []
+    for i, rj in enumerate(regions_json):
+        rf = Fields(rj, f"regions[{i}]")
+        colour = _colour(rf, "colour")
+        members = []
+        for name in rf.get("locations", list):
+            if name not in loc_names or locations[loc_names.index(name)].region != i:
+                raise AntplanError(f"field 'regions[{i}].locations': bad location '{name}'")
+            members.append(loc_names.index(name))
+        regions.append(Region(region_names[i], colour, _rect(rf, "rect"), tuple(members)))
+    return tuple(regions), tuple(locations)
+
+
+def _blocks_from_json(f: Fields, n_locations: int) -> tuple[Block, ...]:
+    """The ``blocks`` section: unique names, fewer blocks than locations."""
+    blocks = []
+    for i, bj in enumerate(f.get("blocks", list)):
+        bf = Fields(bj, f"blocks[{i}]")
+        blocks.append(Block(bf.get("name", str), _colour(bf, "colour")))
+    if len({b.name.lower() for b in blocks}) != len(blocks):
+        raise AntplanError("field 'blocks': block names must be unique")
+    if len(blocks) >= n_locations:
+        raise AntplanError("field 'blocks': need fewer blocks than locations")
+    return tuple(blocks)
+
+
+def _tasks_from_json(env: Env, items: list) -> tuple:
+    """The ``tasks`` section: ``((Task, probability), ...)``, each task checked against ``env``."""
+    tasks = []
+    for i, tj in enumerate(items):
+        tf = Fields(tj, f"tasks[{i}]")
+        try:
+            task = Task.parse(tf.get("task", str))
+            env.check_task(task)
+        except AntplanError as exc:
+            raise AntplanError(f"field 'tasks[{i}]': {exc}") from None
+        p = tf.get("probability", (int, float))
+        if not 0 <= p <= 1:
+            raise AntplanError(f"field 'tasks[{i}].probability': expected a value in [0, 1]")
+        tasks.append((task, float(p)))
+    if tasks and abs(sum(p for _, p in tasks) - 1.0) > 1e-6:
+        raise AntplanError("field 'tasks': probabilities must sum to 1")
+    return tuple(tasks)
 
 
 def _xy(f: Fields, key: str) -> tuple[float, float]:
@@ -560,4 +628,3 @@ def _cost_matrix(rows: list, n: int) -> np.ndarray:
     if (m[:, None, :] > m[:, :, None] + m[None, :, :]).any():
         raise AntplanError("field 'move_cost': violates the triangle inequality")
     return m
-

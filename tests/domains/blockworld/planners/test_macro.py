@@ -5,6 +5,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+import pytest
 
 from antplan.core.types import Goal, Status
 from antplan.domains.blockworld import State, generate
@@ -44,6 +45,7 @@ def test_astar_equals_dijkstra_and_plans_replay():
         assert a.stats["expanded"] <= d.stats["expanded"]
 
 
+@pytest.mark.fd
 def test_macro_matches_fast_downward():
     probs = _problems(16, seed=2)
     fd, planner = FastDownward(), MacroPlanner()

@@ -28,6 +28,9 @@ from antplan.domains.blockworld.planners.native import (
 )
 from antplan.planning.fast_downward import LMCUT, FastDownward
 from antplan.planning.simulate import validate
+from markers import requires_native
+
+pytestmark = requires_native
 
 KINDS = ("task", "task", "full", "exact", "near")
 
@@ -118,12 +121,14 @@ def _check_against_fd(probs: list) -> None:
         assert validate(env, state, got.actions, goal).cost == got.cost
 
 
+@pytest.mark.fd
 def test_native_matches_fast_downward():
     """300 problems: identical optimal costs; every native plan replays with its cost."""
     _check_against_fd(problems(300, seed=2026, env_seeds=range(10000, 10030), max_exact=2))
 
 
 @pytest.mark.slow
+@pytest.mark.fd
 def test_native_matches_fast_downward_slow():
     _check_against_fd(problems(3000, seed=7, env_seeds=range(10100, 10400), max_exact=2))
 

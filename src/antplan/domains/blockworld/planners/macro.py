@@ -30,21 +30,11 @@ Macro = tuple[int, int]
 
 def goal_targets(env: Env, goal: Goal) -> tuple[dict[int, frozenset[int]], bool]:
     """Per goal block its target locations, and whether the goal needs an empty hand."""
-    env.check_goal(goal)
-    targets: dict[int, frozenset[int]] = {}
-    hand_empty = False
-    for atom in goal.atoms:
-        pred = atom[0].lower()
-        if pred == "hand-empty":
-            hand_empty = True
-            continue
-        b = env.block(atom[1])
-        if pred == "in-region":
-            locs = frozenset(env.regions[env.region(atom[2])].locations)
-        else:  # "at" (check_goal rejects anything else)
-            locs = frozenset({env.location(atom[2])})
-        targets[b] = targets.get(b, locs) & locs
-    return targets, hand_empty
+    spec = env.goal_spec(goal)
+    targets = {b: frozenset(env.regions[r].locations) for b, r in spec.region.items()}
+    for b, loc in spec.at.items():
+        targets[b] = targets.get(b, frozenset({loc})) & {loc}
+    return targets, spec.hand_empty
 
 
 def _names(env: Env) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
@@ -107,68 +97,10 @@ class MacroPlanner:
         targets, hand_empty = goal_targets(env, goal)
         c = int(env.config.pick_place_cost)
         d = [[int(x) for x in row] for row in env.move_cost]
-        n_loc = env.n_locations
-        # Per goal block and location: cheapest move into the block's target set.
-        carry = {
-            b: [min(d[loc][t] for t in ts) for loc in range(n_loc)] for b, ts in targets.items()
-        }
-
-        single = {b: next(iter(ts)) for b, ts in targets.items() if len(ts) == 1}
-
-        def is_goal(blocks: tuple[int, ...], held: int) -> bool:
-            if hand_empty and held >= 0:
-                return False
-            return all(blocks[b] in ts for b, ts in targets.items())
-
-        def h(blocks: tuple[int, ...], robot: int) -> int:
-            if not self.heuristic:
-                return 0
-            off = {b for b, ts in targets.items() if blocks[b] not in ts}
-            if not off:
-                return 0
-            # The block on the single target location of an off-target goal block must move too.
-            occupant = {loc: x for x, loc in enumerate(blocks)}
-            blockers = sum(
-                1 for b, t in single.items() if b in off and occupant.get(t, b) not in off
-            )
-            travel = max(d[robot][blocks[b]] + carry[b][blocks[b]] for b in off)
-            return 2 * c * (len(off) + blockers) + travel
-
+        is_goal = _goal_test(targets, hand_empty)
+        h = _heuristic(env, targets, c, d) if self.heuristic else _zero
         start = (state.blocks, state.robot, state.held)
-        best = {start: 0}
-        parent: dict[tuple, tuple[tuple, Macro]] = {}
-        tie = itertools.count()
-        # The start may hold a block (h would read location -1): use h = 0 there.
-        open_list = [(0, next(tie), 0, start)]
-        expanded = 0
-        goal_node = None
-        while open_list:
-            _, _, g, node = heapq.heappop(open_list)
-            if g > best[node]:
-                continue
-            blocks, robot, held = node
-            if is_goal(blocks, held):
-                goal_node = node
-                break
-            expanded += 1
-            occupied = {loc for loc in blocks if loc >= 0}
-            free = [loc for loc in range(n_loc) if loc not in occupied]
-            if held >= 0:
-                moves = [(held, -1, b, d[robot][b] + c) for b in free]
-            else:
-                moves = [
-                    (x, a, b, d[robot][a] + d[a][b] + 2 * c)
-                    for x, a in enumerate(blocks)
-                    for b in free
-                ]
-            for x, a, b, cost in moves:
-                nb = blocks[:x] + (b,) + blocks[x + 1 :]
-                succ = (nb, b, -1)
-                g2 = g + cost
-                if g2 < best.get(succ, g2 + 1):
-                    best[succ] = g2
-                    parent[succ] = (node, (a, b))
-                    heapq.heappush(open_list, (g2 + h(nb, b), next(tie), g2, succ))
+        goal_node, best, parent, expanded = _astar(start, env.n_locations, c, d, is_goal, h)
         stats = {"expanded": expanded, "seconds": time.perf_counter() - t0}
         if goal_node is None:
             return PlanResult(Status.UNSOLVABLE, stats=stats)
@@ -180,3 +112,79 @@ class MacroPlanner:
         macros.reverse()
         stats["macros"] = len(macros)
         return PlanResult(Status.SOLVED, best[goal_node], expand_macros(env, state, macros), stats)
+
+
+Node = tuple[tuple[int, ...], int, int]
+"""A search state ``(blocks, robot, held)``."""
+
+
+def _zero(blocks: tuple[int, ...], robot: int) -> int:
+    return 0
+
+
+def _goal_test(targets: dict[int, frozenset[int]], hand_empty: bool):
+    """``is_goal(blocks, held)``: every goal block in its target set (and the hand empty)."""
+
+    def is_goal(blocks: tuple[int, ...], held: int) -> bool:
+        if hand_empty and held >= 0:
+            return False
+        return all(blocks[b] in ts for b, ts in targets.items())
+
+    return is_goal
+
+
+def _heuristic(env: Env, targets: dict[int, frozenset[int]], c: int, d: list[list[int]]):
+    """``h(blocks, robot)``, the admissible bound of the module docstring (hand empty)."""
+    # Per goal block and location: cheapest move into the block's target set.
+    carry = {
+        b: [min(d[loc][t] for t in ts) for loc in range(env.n_locations)]
+        for b, ts in targets.items()
+    }
+    single = {b: next(iter(ts)) for b, ts in targets.items() if len(ts) == 1}
+
+    def h(blocks: tuple[int, ...], robot: int) -> int:
+        off = {b for b, ts in targets.items() if blocks[b] not in ts}
+        if not off:
+            return 0
+        # The block on the single target location of an off-target goal block must move too.
+        occupant = {loc: x for x, loc in enumerate(blocks)}
+        blockers = sum(1 for b, t in single.items() if b in off and occupant.get(t, b) not in off)
+        travel = max(d[robot][blocks[b]] + carry[b][blocks[b]] for b in off)
+        return 2 * c * (len(off) + blockers) + travel
+
+    return h
+
+
+def _astar(start: Node, n_loc: int, c: int, d: list[list[int]], is_goal, h):
+    """A* over macro steps: ``(goal node or None, best g per node, parent links, expanded)``."""
+    best = {start: 0}
+    parent: dict[Node, tuple[Node, Macro]] = {}
+    tie = itertools.count()
+    # The start may hold a block (h would read location -1): use h = 0 there.
+    open_list = [(0, next(tie), 0, start)]
+    expanded = 0
+    while open_list:
+        _, _, g, node = heapq.heappop(open_list)
+        if g > best[node]:
+            continue
+        blocks, robot, held = node
+        if is_goal(blocks, held):
+            return node, best, parent, expanded
+        expanded += 1
+        occupied = {loc for loc in blocks if loc >= 0}
+        free = [loc for loc in range(n_loc) if loc not in occupied]
+        if held >= 0:
+            moves = [(held, -1, b, d[robot][b] + c) for b in free]
+        else:
+            moves = [
+                (x, a, b, d[robot][a] + d[a][b] + 2 * c) for x, a in enumerate(blocks) for b in free
+            ]
+        for x, a, b, cost in moves:
+            nb = blocks[:x] + (b,) + blocks[x + 1 :]
+            succ = (nb, b, -1)
+            g2 = g + cost
+            if g2 < best.get(succ, g2 + 1):
+                best[succ] = g2
+                parent[succ] = (node, (a, b))
+                heapq.heappush(open_list, (g2 + h(nb, b), next(tie), g2, succ))
+    return None, best, parent, expanded

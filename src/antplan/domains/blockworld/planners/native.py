@@ -96,24 +96,19 @@ def compile_env(env: Env):
 
 def goal_arrays(env: Env, goal: Goal) -> tuple[np.ndarray, np.ndarray, bool]:
     """Per block its goal region and exact goal location (``-1`` = none), and hand-empty."""
-    env.check_goal(goal)
+    spec = env.goal_spec(goal)
     n = len(env.blocks)
     region = np.full(n, -1, dtype=np.int32)
     loc = np.full(n, -1, dtype=np.int32)
-    hand_empty = False
-    for atom in goal.atoms:
-        pred = atom[0].lower()
-        if pred == "hand-empty":
-            hand_empty = True
-        elif pred == "in-region":
-            region[env.block(atom[1])] = env.region(atom[2])
-        else:
-            loc[env.block(atom[1])] = env.location(atom[2])
-    return region, loc, hand_empty
+    for b, r in spec.region.items():
+        region[b] = r
+    for b, at in spec.at.items():
+        loc[b] = at
+    return region, loc, spec.hand_empty
 
 
 def compile_goal(env: Env, goal: Goal):
-    """The goal compiled for the C++ planner (checked with ``env.check_goal``; cached)."""
+    """The goal compiled for the C++ planner (checked by ``env.goal_spec``; cached)."""
     if not isinstance(goal, Goal):
         raise AntplanError(f"goal: expected a Goal, got {type(goal).__name__}")
     goals = env.memo.setdefault(_GOALS_KEY, {})

@@ -1,0 +1,96 @@
+"""Options shared by several commands, deprecated spellings, and library errors in flag terms.
+
+Library errors name configuration fields (:class:`~antplan.experiments.execution.ConfigError`)
+and folder conflicts (:class:`~antplan.experiments.execution.FolderConflict`) in plain words;
+:func:`cli_errors` re-raises them naming this command line's flags instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from antplan.core.errors import AntplanError
+
+#: Configuration field -> the flag that sets it.
+FLAGS = {
+    "envs": "--envs",
+    "states": "--states",
+    "workers": "--workers",
+    "scheduler": "--scheduler",
+    "policies": "--policies",
+    "backend": "--backend",
+    "model": "--model",
+    "sequences": "--sequences",
+    "length": "--length",
+    "prep_iterations": "--prep-iterations",
+    "oracle_envs": "--oracle-envs",
+    "domain": "--domain",
+}
+
+
+@contextmanager
+def cli_errors() -> Iterator[None]:
+    """Re-raise library configuration errors and folder conflicts naming the flags."""
+    from antplan.experiments.execution import ConfigError, FolderConflict
+
+    try:
+        yield
+    except ConfigError as exc:
+        raise AntplanError(exc.named(FLAGS.get(exc.field, exc.field))) from None
+    except FolderConflict as exc:
+        raise AntplanError(exc.advice("another -o folder", "--force")) from None
+
+
+class Deprecated(argparse.Action):
+    """An old spelling of an option: prints one warning line, then stores like ``new``."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"antplan: warning: {option_string} is deprecated; use {self.new}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def add_backend_option(p: argparse.ArgumentParser, default: str) -> None:
+    """``--backend NAME`` (and its deprecated spelling ``--planner``); ``default`` for help."""
+    p.add_argument(
+        "--backend",
+        default=None,
+        metavar="NAME",
+        help="optimal planner backend: fd (Fast Downward) or the domain's own "
+        f"(blockworld: native, python); default: {default}",
+    )
+    p.add_argument(
+        "--planner",
+        dest="backend",
+        action=Deprecated,
+        new="--backend",
+        metavar="NAME",
+        help="deprecated spelling of --backend",
+    )
+
+
+def add_domain_option(p: argparse.ArgumentParser) -> None:
+    """``--domain NAME``: a registered domain (checked when the command runs, one line)."""
+    from antplan.domains import DEFAULT_DOMAIN, domain_names
+
+    p.add_argument(
+        "--domain",
+        default=DEFAULT_DOMAIN,
+        metavar="NAME",
+        help=f"domain of the environments: {', '.join(domain_names())} (default: %(default)s)",
+    )
+
+
+def domain_arg(name: str):
+    """The registered domain ``--domain name`` asks for."""
+    from antplan.domains import domain_names, get_domain
+
+    if name not in domain_names():
+        raise AntplanError(f"--domain {name}: unknown domain (known: {', '.join(domain_names())})")
+    return get_domain(name)
