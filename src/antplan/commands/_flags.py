@@ -94,3 +94,20 @@ def domain_arg(name: str):
     if name not in domain_names():
         raise AntplanError(f"--domain {name}: unknown domain (known: {', '.join(domain_names())})")
     return get_domain(name)
+
+
+def add_config_option(p: argparse.ArgumentParser) -> None:
+    """``--config CONFIG.json``: the world generator configuration of the domain."""
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="CONFIG.json",
+        help="world generator configuration (default: the built-in defaults)",
+    )
+
+
+def world_config(args: argparse.Namespace, domain):
+    """The world configuration ``--config`` names (checked by the domain), or None."""
+    from antplan.core.io import load_with
+
+    return load_with(args.config, domain.config_from_json) if args.config else None

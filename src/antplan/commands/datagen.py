@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from antplan.commands._flags import add_backend_option, add_domain_option
+from antplan.commands._flags import add_backend_option, add_config_option, add_domain_option
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -53,12 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_parallel_options(p, "the shards")
     add_backend_option(p, "native when built, else python")
     add_domain_option(p)
-    p.add_argument(
-        "--config",
-        default=None,
-        metavar="CONFIG.json",
-        help="world generator configuration (default: the built-in defaults)",
-    )
+    add_config_option(p)
     p.add_argument(
         "--force",
         action="store_true",
@@ -68,9 +63,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from antplan.commands._flags import cli_errors, domain_arg
+    from antplan.commands._flags import cli_errors, domain_arg, world_config
     from antplan.commands._parallel import ShardBars
-    from antplan.core.io import load_with
     from antplan.experiments import datagen as dg
     from antplan.experiments.execution import check_workers
 
@@ -79,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     with cli_errors():
         seeds = dg.parse_range(args.envs)
         check_workers(args.workers)
-        world = load_with(args.config, domain.config_from_json) if args.config else None
+        world = world_config(args, domain)
         backend = dg.resolve_backend(args.backend, domain.name)
         cfg = dg.DatagenConfig(seeds, args.states, backend, world, domain.name)
         try:

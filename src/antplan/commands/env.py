@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from antplan.commands._flags import add_domain_option
+from antplan.commands._flags import add_config_option, add_domain_option
 
 DESCRIPTION = """\
 Blockworld environments (paper section VI): procedurally generated from an integer seed.
@@ -67,11 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=HelpFormatter,
     )
     new.add_argument("--seed", type=int, required=True, metavar="N", help="environment seed")
-    new.add_argument(
-        "--config",
-        metavar="CONFIG.json",
-        help="generator configuration (default: the built-in one)",
-    )
+    add_config_option(new)
     new.add_argument("-o", "--output", required=True, metavar="ENV.json", help="output file")
     add_domain_option(new)
     new.set_defaults(func=run_new)
@@ -96,14 +92,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_new(args: argparse.Namespace) -> int:
-    from antplan.commands._flags import domain_arg
+    from antplan.commands._flags import domain_arg, world_config
     from antplan.core.errors import AntplanError
-    from antplan.core.io import load_with, write_json_atomic
+    from antplan.core.io import write_json_atomic
 
     domain = domain_arg(args.domain)
     if args.seed < 0:
         raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
-    config = load_with(args.config, domain.config_from_json) if args.config else None
+    config = world_config(args, domain)
     env = domain.generate(args.seed, config)
     write_json_atomic(args.output, env.to_json())
     print(f"{env.describe()}; wrote {args.output}")

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from antplan.commands._flags import Deprecated, add_backend_option, add_domain_option
+from antplan.commands._flags import (
+    Deprecated,
+    add_backend_option,
+    add_config_option,
+    add_domain_option,
+)
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -97,12 +102,7 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
     )
     add_backend_option(p, "native when built, else python")
     add_domain_option(p)
-    p.add_argument(
-        "--config",
-        default=None,
-        metavar="CONFIG.json",
-        help="world generator configuration (default: the built-in defaults)",
-    )
+    add_config_option(p)
     add_parallel_options(p, "the environments")
     p.add_argument(
         "--force", action="store_true", help="replace results made by another configuration"
@@ -110,9 +110,8 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from antplan.commands._flags import cli_errors, domain_arg
+    from antplan.commands._flags import cli_errors, domain_arg, world_config
     from antplan.commands._parallel import ShardBars
-    from antplan.core.io import load_with
     from antplan.experiments.datagen import parse_range, resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
 
@@ -120,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     bars = ShardBars()
     with cli_errors():
         seeds = parse_range(args.envs)
-        world = load_with(args.config, domain.config_from_json) if args.config else None
+        world = world_config(args, domain)
         cfg = ExperimentConfig(
             envs=(seeds.start, seeds.stop),
             sequences=args.sequences,
