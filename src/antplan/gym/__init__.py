@@ -1,0 +1,1 @@
+"""Gymnasium environments over every registered domain (optional extra ``antplan[gym]``)."""
