@@ -14,6 +14,7 @@ import logging
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import NoReturn
 
 from antplan import __version__
 from antplan.core.errors import AntplanError
@@ -38,8 +39,18 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Keeps the examples in descriptions and epilogs as written."""
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are the one-line ``antplan: error: ...`` (exit
+    status 2) of every other error, naming the command and pointing at its ``--help``."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        print(f"antplan: error: {text} (see '{self.prog} --help')", file=sys.stderr)
+        sys.exit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="antplan",
         description="Anticipatory planning: plan each task so that the tasks that may follow "
         "are cheap (Dhakal, Talukder and Stein).",
@@ -84,7 +95,7 @@ def library_messages() -> Iterator[None]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(argv)  # usage errors: one line and SystemExit(2)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -64,7 +64,8 @@ def test_same_inputs_same_bytes(tmp_path, env):
     labels.write_shard(tmp_path / "a.parquet", env, states, costs, {"x": 1})
     labels.write_shard(tmp_path / "b.parquet", env, list(states), costs.copy(), {"x": 1})
     assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.parquet", "b.parquet"]  # no temps
+    names = sorted(p.name for p in tmp_path.iterdir())  # no temps; each shard certified
+    assert names == ["a.parquet", "a.parquet.sha256", "b.parquet", "b.parquet.sha256"]
 
 
 def test_held_block_round_trips(tmp_path, env):
@@ -105,9 +106,13 @@ def test_bad_inputs_name_the_file(tmp_path, env):
     with pytest.raises(AntplanError, match="no such shard"):
         labels.read_shard(tmp_path / "missing.parquet")
     (tmp_path / "junk.parquet").write_bytes(b"not parquet at all")
+    with pytest.raises(labels.DamagedShard, match="junk.parquet: no checksum record"):
+        labels.read_shard(tmp_path / "junk.parquet")
+    labels.certify(tmp_path / "junk.parquet")
     with pytest.raises(AntplanError, match="junk.parquet: not a readable Parquet shard"):
         labels.read_shard(tmp_path / "junk.parquet")
     pq.write_table(pa.table({"a": [1]}), tmp_path / "other.parquet")
+    labels.certify(tmp_path / "other.parquet")
     with pytest.raises(AntplanError, match="other.parquet: not an antplan shard"):
         labels.read_shard(tmp_path / "other.parquet")
     with pytest.raises(AntplanError, match="not an antplan shard"):

@@ -226,7 +226,7 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     subprocess.run([*cmd, str(killed)], check=True, capture_output=True, env=env)
     assert datagen(clean, envs, states) == 0  # in this process, one worker
     assert files(killed) == files(clean)
-    assert len(files(clean)) == 13
+    assert len(files(clean)) == 25  # 12 shards, their 12 checksum records, the manifest
 
 
 @pytest.mark.dask
@@ -324,15 +324,15 @@ def test_foreign_shard_refused_unless_force(tmp_path, capsys):
     line = one_line_error(capsys)
     assert "env-000001.parquet" in line and "antplan is '0.0.1'" in line
     assert files(out) == edited
-    # Not a shard at all in a shard's place.
-    (out / "shards" / "env-000000.parquet").write_bytes(b"something else")
-    edited = files(out)
-    assert datagen(out, "0:3", 6) == 2
-    line = one_line_error(capsys)
-    assert "env-000000.parquet: not a readable Parquet shard" in line and "--force" in line
-    assert files(out) == edited
-    # --force replaces them: the result equals a clean run.
+    # --force replaces it: the result equals a clean run.
     assert datagen(out, "0:3", 6, "--force") == 0
+    assert files(out) == before
+    # Not a shard at all in a shard's place: its bytes are not what was certified, so it is
+    # made again (with a warning), --force or not.
+    (out / "shards" / "env-000000.parquet").write_bytes(b"something else")
+    capsys.readouterr()
+    assert datagen(out, "0:3", 6) == 0
+    assert "env-000000.parquet: damaged" in capsys.readouterr().err
     assert files(out) == before
     assert datagen(out, "0:3", 7, "--force") == 0
     assert datagen(clean, "0:3", 7) == 0

@@ -14,6 +14,12 @@ The environment's compact JSON is stored in the Parquet schema metadata under ``
 under ``antplan.seed`` and the configuration that produced the shard under ``antplan.labels``.
 Files are written deterministically (fixed row groups, zstd, no timestamps, sorted metadata)
 and atomically, so the same inputs give the same bytes.
+
+Integrity. Whoever writes a shard certifies it: beside ``env-<seed>.parquet`` goes
+``env-<seed>.parquet.sha256`` (``sha256sum`` format, so ``sha256sum -c`` checks it too), written
+after the shard. Every read verifies the shard's bytes against the data set manifest's
+``sha256`` when it lists the shard, else against that record; a shard with neither (left by an
+interrupted run) or with other bytes is refused by name (:class:`DamagedShard`).
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import numpy as np
 
 from antplan.core.domain import Column, Env, State
 from antplan.core.errors import AntplanError, first_line
-from antplan.core.io import SHARDS, atomic_path, read_json
+from antplan.core.io import SHARDS, atomic_path, file_sha256, read_json, write_text_atomic
 from antplan.core.io import shard_path as shard_path  # re-export: tests/learning still use it
 from antplan.domains import env_from_json
 
@@ -41,6 +47,72 @@ MANIFEST_SCHEMA = "antplan.dataset"
 ROW_GROUP_SIZE = 4096
 KEY_ENV, KEY_SEED, KEY_LABELS = b"antplan.env", b"antplan.seed", b"antplan.labels"
 _SHARD_NAME = re.compile(r"^env-(\d{6,})\.parquet$")
+
+
+CHECKSUM_SUFFIX = ".sha256"
+
+
+class DamagedShard(AntplanError):
+    """A shard whose bytes differ from its checksum record, or that has no record at all."""
+
+
+def checksum_path(path: str | os.PathLike) -> Path:
+    """``.../env-000007.parquet`` -> ``.../env-000007.parquet.sha256``: the shard's record."""
+    path = Path(path)
+    return path.with_name(path.name + CHECKSUM_SUFFIX)
+
+
+def recorded_sha256(path: str | os.PathLike) -> str | None:
+    """The SHA-256 the shard's checksum record holds, or None without a (well-formed) record."""
+    try:
+        text = checksum_path(path).read_text(encoding="ascii")
+    except (OSError, UnicodeDecodeError):
+        return None
+    m = re.fullmatch(r"([0-9a-f]{64})  (\S+)\n", text)
+    return m.group(1) if m and m.group(2) == Path(path).name else None
+
+
+def certify(path: str | os.PathLike, sha256: str | None = None) -> str:
+    """Write the checksum record of the shard at ``path`` (``sha256``: of the bytes the caller
+    wrote, else hashed now); return the digest. Only the writer of a shard calls this."""
+    digest = sha256 or file_sha256(path)
+    write_text_atomic(checksum_path(path), f"{digest}  {Path(path).name}\n")
+    return digest
+
+
+def verify_shard(path: str | os.PathLike, sha256: str | None = None) -> str:
+    """Check the shard's bytes against ``sha256`` (e.g. from a manifest) or else its checksum
+    record; return the digest. Raises :class:`DamagedShard` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise AntplanError(f"{path}: no such shard")
+    want = sha256 or recorded_sha256(path)
+    if want is None:
+        raise DamagedShard(
+            f"{path}: no checksum record ({checksum_path(path).name} is missing: an "
+            "interrupted write, or a folder from antplan 0.1, which kept none); re-run the "
+            "command that made it to redo it"
+        )
+    got = file_sha256(path)
+    if got != want:
+        raise DamagedShard(
+            f"{path}: damaged (its sha256 {got[:12]}... differs from the recorded {want[:12]}...)"
+        )
+    return got
+
+
+def write_certified(path: str | os.PathLike, write: Any) -> str:
+    """Write a shard atomically with ``write(tmp_path)`` and certify it; return its sha256.
+
+    The old record goes first, so an interruption leaves an uncertified shard (redone by the
+    next run), never a certified wrong one."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; data sets are shared (e.g. Dask workers)
+        write(tmp)
+        digest = file_sha256(tmp)
+        checksum_path(path).unlink(missing_ok=True)
+    return certify(path, digest)
 
 
 @dataclass
@@ -127,8 +199,9 @@ def write_shard(
     states: Sequence[State],
     task_costs: np.ndarray,
     meta: dict[str, Any] | None = None,
-) -> None:
-    """Write the shard of ``env`` atomically; V_AP is computed here as ``task_costs @ P`` (Eq. 3).
+) -> str:
+    """Write the shard of ``env`` atomically and certify it (return its sha256); V_AP is
+    computed here as ``task_costs @ P`` (Eq. 3).
 
     ``task_costs`` is (len(states), len(env.tasks)). ``meta`` (JSON-serialisable) is the
     configuration that produced the labels; it is stored under ``antplan.labels`` so that a
@@ -164,9 +237,9 @@ def write_shard(
         ],
         schema=_schema(env, metadata),
     )
-    with atomic_path(path) as tmp:
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; data sets are shared (e.g. Dask workers)
-        pq.write_table(
+    return write_certified(
+        path,
+        lambda tmp: pq.write_table(
             table,
             tmp,
             row_group_size=ROW_GROUP_SIZE,
@@ -175,7 +248,8 @@ def write_shard(
             use_dictionary=False,
             write_statistics=False,
             store_schema=True,
-        )
+        ),
+    )
 
 
 def shard_metadata(path: str | os.PathLike) -> dict[str, Any]:
@@ -233,9 +307,11 @@ def _table_env(table, path: Path) -> Env:
     return env
 
 
-def read_shard(path: str | os.PathLike) -> EnvLabels:
-    """Read a shard back: the environment, its states and labels, without planning again."""
+def read_shard(path: str | os.PathLike, sha256: str | None = None) -> EnvLabels:
+    """Read a shard back, verified (:func:`verify_shard`): the environment, its states and
+    labels, without planning again."""
     path = Path(path)
+    verify_shard(path, sha256)
     table = _read_table(path)
     env = _table_env(table, path)
     want = columns(env)
@@ -279,23 +355,34 @@ def load_dataset(folder: str | os.PathLike) -> list[EnvLabels]:
     Without one, every ``shards/env-<seed>.parquet`` (six or more digits) is, sorted by the
     seed in its name; none at all is an error.
     """
-    return [read_shard(p) for p in dataset_shards(folder)]
+    return [read_shard(p, sha) for p, sha in dataset_checksums(folder)]
 
 
-def dataset_shards(folder: str | os.PathLike) -> list[Path]:
-    """Paths of a data set's shards, sorted by seed (see :func:`load_dataset`)."""
+def dataset_shards(folder: str | os.PathLike, verify: bool = True) -> list[Path]:
+    """Paths of a data set's shards, sorted by seed (see :func:`load_dataset`); with
+    ``verify`` each is checked against its manifest sha256 or checksum record first."""
+    pairs = dataset_checksums(folder)
+    if verify:
+        for p, sha in pairs:
+            verify_shard(p, sha)
+    return [p for p, _ in pairs]
+
+
+def dataset_checksums(folder: str | os.PathLike) -> list[tuple[Path, str | None]]:
+    """(path, manifest sha256 or None) of a data set's shards, sorted by seed, unverified."""
     folder = Path(folder)
     if not folder.is_dir():
         raise AntplanError(f"{folder}: no such data set folder")
     manifest = folder / MANIFEST
     if manifest.exists():
         data = read_manifest(folder)
-        paths = [folder / s["file"] for s in data["shards"]]
-        for p in paths:
+        listed = sorted(
+            (int(s["seed"]), folder / s["file"], s.get("sha256")) for s in data["shards"]
+        )
+        for _, p, _ in listed:
             if not p.is_file():
                 raise AntplanError(f"{manifest}: lists shard {p}, which does not exist")
-        seeds = [int(s["seed"]) for s in data["shards"]]
-        return [p for _, p in sorted(zip(seeds, paths, strict=True))]
+        return [(p, sha if isinstance(sha, str) else None) for _, p, sha in listed]
     found = []
     for p in (folder / SHARDS).glob("env-*.parquet"):
         m = _SHARD_NAME.match(p.name)
@@ -303,7 +390,7 @@ def dataset_shards(folder: str | os.PathLike) -> list[Path]:
             found.append((int(m.group(1)), p))
     if not found:
         raise AntplanError(f"{folder}: no manifest.json and no shards/env-*.parquet")
-    return [p for _, p in sorted(found)]
+    return [(p, None) for _, p in sorted(found)]
 
 
 def read_manifest(folder: str | os.PathLike) -> dict[str, Any]:

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, first_line
 
 #: Configuration field -> the flag that sets it.
 FLAGS = {
@@ -28,6 +28,7 @@ FLAGS = {
     "prep_iterations": "--prep-iterations",
     "oracle_envs": "--oracle-envs",
     "domain": "--domain",
+    "scheduler_timeout": "--scheduler-timeout",
 }
 
 
@@ -111,3 +112,86 @@ def world_config(args: argparse.Namespace, domain):
     from antplan.core.io import load_with
 
     return load_with(args.config, domain.config_from_json) if args.config else None
+
+
+MAX_SEED = 2**63 - 1
+"""Largest seed an option takes (seeds are int64 in shards and random streams)."""
+MAX_ENVS = 1_000_000
+"""Most environments one ``--envs START:STOP`` may name: the up-front checks visit every seed,
+and a million environments is already weeks of work at the paper's sizes."""
+MAX_WORKERS = 1024
+MAX_STATES = 100_000
+"""Most ``--states`` per environment (a labelled state is a Python object and a row of task
+costs in memory while its environment is labelled: ten billion would need terabytes)."""
+MEMORY = "the limit keeps one environment's work within memory"
+
+
+def bounded(value, flag: str, lo, hi, why: str = ""):
+    """``value`` of option ``flag`` if it is a finite number in ``[lo, hi]`` (integer bounds)
+    or ``(lo, hi]`` (float bounds); else a one-line :class:`AntplanError` naming the flag, the
+    range and (``why``) the reason for the limit."""
+    import math
+
+    ok = isinstance(value, int) or (isinstance(value, float) and math.isfinite(value))
+    if ok and (lo <= value <= hi if isinstance(lo, int) else lo < value <= hi):
+        return value
+    shown = value if isinstance(value, int) and abs(value) < 10**30 else f"{value:.6g}"
+    span = f"from {lo:,} to {hi:,}" if isinstance(lo, int) else f"in ({lo:g}, {hi:g}]"
+    reason = f" ({why})" if why else ""
+    raise AntplanError(f"{flag} {shown}: expected a number {span}{reason}")
+
+
+def seeds_arg(text: str) -> range:
+    """The seeds of ``--envs START:STOP``, at most :data:`MAX_ENVS` of them and every seed
+    at most :data:`MAX_SEED` (checked before anything is created)."""
+    from antplan.experiments.datagen import parse_range
+
+    with cli_errors():
+        seeds = parse_range(text)
+    if seeds.stop - 1 > MAX_SEED:
+        raise AntplanError(f"--envs '{text}': seeds must be below 2^63")
+    if len(seeds) > MAX_ENVS:
+        raise AntplanError(
+            f"--envs '{text}': {len(seeds):,} environments; at most {MAX_ENVS:,} in one run "
+            "(split the range into several runs)"
+        )
+    return seeds
+
+
+def check_workers_arg(workers: int | None) -> None:
+    """``--workers N``: None (the default) or 1 to :data:`MAX_WORKERS`."""
+    if workers is not None:
+        bounded(workers, "--workers", 1, MAX_WORKERS)
+
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds :func:`check_scheduler` waits for the scheduler to answer."""
+
+
+def bar_columns() -> int | None:
+    """Width for a tqdm bar on stderr: None (tqdm sizes it) unless the terminal reports zero
+    columns (some CI terminals and ``stty cols 0``), where a bar would be invisible: then 80."""
+    import os
+    import sys
+
+    try:
+        columns = os.get_terminal_size(sys.stderr.fileno()).columns
+    except (OSError, ValueError, AttributeError):
+        return None
+    return None if columns > 0 else 80
+
+
+def check_scheduler(address: str | None) -> None:
+    """Connect to the Dask scheduler of ``--scheduler`` once, before any output exists, so
+    that an unreachable address leaves nothing behind."""
+    if address is None:
+        return
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:
+        raise AntplanError(f"--scheduler {address}: needs dask.distributed ({exc})") from None
+    try:
+        client = Client(address, timeout=f"{SCHEDULER_TIMEOUT:g}s")
+    except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError, ...
+        raise AntplanError(f"--scheduler {address}: cannot connect ({first_line(exc)})") from None
+    client.close()

@@ -3,13 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from typing import Any
 
 
+def _seconds(text: str) -> float:
+    """A positive, finite number of seconds (argparse type of ``--scheduler-timeout``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got '{text}'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got '{text}'")
+    return value
+
+
 def add_parallel_options(p: argparse.ArgumentParser, what: str) -> None:
-    """Add ``--workers N`` (local process pool) and ``--scheduler ADDRESS`` (Dask) to ``p``."""
+    """Add ``--workers N`` (local process pool), ``--scheduler ADDRESS`` (Dask) and
+    ``--scheduler-timeout S`` to ``p``."""
     p.add_argument(
         "--workers",
         type=int,
@@ -23,14 +36,31 @@ def add_parallel_options(p: argparse.ArgumentParser, what: str) -> None:
         metavar="ADDRESS",
         help=f"run {what} on this Dask distributed scheduler, e.g. tcp://host:8786",
     )
+    p.add_argument(
+        "--scheduler-timeout",
+        type=_seconds,
+        default=None,
+        metavar="S",
+        help="with --scheduler: give up when no Dask worker has joined after S seconds "
+        "(default: wait, saying so)",
+    )
 
 
 def env_progress_bar(total: int, desc: str):
     """A tqdm bar on stderr counting environments (rate and ETA; off when not a terminal)."""
     from tqdm import tqdm
 
+    from antplan.commands._flags import bar_columns
+
+    ncols = bar_columns()  # 80 where the terminal reports zero columns (else invisible)
     return tqdm(
-        total=total, unit="env", desc=desc, file=sys.stderr, disable=None, dynamic_ncols=True
+        total=total,
+        unit="env",
+        desc=desc,
+        file=sys.stderr,
+        disable=None,
+        dynamic_ncols=ncols is None,
+        ncols=ncols,
     )
 
 

@@ -49,6 +49,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="random states per environment (default: 200)",
     )
+    p.add_argument(
+        "--state-source",
+        choices=("random", "sequences", "mixed"),
+        default="random",
+        help="states to label: random placements (the paper), the states task sequences of "
+        "myopic and exact A.P. meet with their alternate goal states, or half of each "
+        "(default: random; see docs/data.md)",
+    )
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="data set folder")
     add_parallel_options(p, "the shards")
     add_backend_option(p, "native when built, else python")
@@ -63,22 +71,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from antplan.commands import _flags as flags
     from antplan.commands._flags import cli_errors, domain_arg, world_config
     from antplan.commands._parallel import ShardBars
+    from antplan.core.io import check_output_folder
     from antplan.experiments import datagen as dg
-    from antplan.experiments.execution import check_workers
 
     domain = domain_arg(args.domain)
+    seeds = flags.seeds_arg(args.envs)
+    flags.bounded(args.states, "--states", 1, flags.MAX_STATES, flags.MEMORY)
+    flags.check_workers_arg(args.workers)
+    check_output_folder(args.output)
     bars = ShardBars()
     with cli_errors():
-        seeds = dg.parse_range(args.envs)
-        check_workers(args.workers)
         world = world_config(args, domain)
         backend = dg.resolve_backend(args.backend, domain.name)
-        cfg = dg.DatagenConfig(seeds, args.states, backend, world, domain.name)
+        cfg = dg.DatagenConfig(
+            seeds, args.states, backend, world, domain.name, state_source=args.state_source
+        )
+        flags.check_scheduler(args.scheduler)
         try:
             summary = dg.run_datagen(
-                cfg, args.output, args.workers, args.scheduler, force=args.force, progress=bars
+                cfg,
+                args.output,
+                args.workers,
+                args.scheduler,
+                force=args.force,
+                progress=bars,
+                scheduler_timeout=args.scheduler_timeout,
             )
         finally:
             bars.close()

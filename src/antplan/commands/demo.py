@@ -59,19 +59,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _check_output(out: Path) -> None:
+    """OUT must be absent, an empty folder or an earlier demo, and replaceable: a real folder
+    (not a symbolic link) in a writable parent."""
     from antplan.core.errors import AntplanError
+    from antplan.core.io import check_output_folder
 
-    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / MARKER).is_file())):
-        raise AntplanError(f"{out}: exists and is not an empty folder or an earlier antplan demo")
+    if os.path.lexists(out) and not out.is_symlink() and out.is_dir():
+        if any(out.iterdir()) and not (out / MARKER).is_file():
+            raise AntplanError(
+                f"{out}: exists and is not an empty folder or an earlier antplan demo"
+            )
+    check_output_folder(out, replaced=True)
 
 
 def _replace_dir(tmp: Path, out: Path) -> None:
-    """Move the finished folder ``tmp`` onto ``out`` (an old demo there is removed)."""
+    """Move the finished folder ``tmp`` onto ``out`` (an old demo there is removed); on
+    failure the old demo is put back and nothing else is left behind."""
+    from antplan.core.errors import AntplanError
+
     old = None
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-        os.replace(out, old / out.name)
-    os.replace(tmp, out)
+    try:
+        if os.path.lexists(out):
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old / out.name)
+        os.replace(tmp, out)
+    except OSError as exc:
+        if old is not None:
+            if (old / out.name).exists() and not os.path.lexists(out):
+                os.replace(old / out.name, out)
+            shutil.rmtree(old, ignore_errors=True)
+        raise AntplanError(f"{out}: cannot write here ({exc.strerror or exc})") from None
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
 
@@ -136,15 +153,14 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from antplan.anticipation.cost import draw_tasks
+    from antplan.commands._flags import MAX_SEED, bounded
     from antplan.core.errors import AntplanError
     from antplan.core.io import _UMASK
     from antplan.domains import get_domain
     from antplan.planning import get_planner
 
-    if args.seed < 0:
-        raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
-    if not 1 <= args.tasks <= 50:
-        raise AntplanError(f"--tasks {args.tasks}: expected 1 to 50")
+    bounded(args.seed, "--seed", 0, MAX_SEED)
+    bounded(args.tasks, "--tasks", 1, 50)
     out = Path(args.output)
     _check_output(out)
     planner = get_planner(args.backend)
@@ -153,8 +169,11 @@ def run(args: argparse.Namespace) -> int:
     sequence = [env.tasks[int(i)][0] for i in draw_tasks(env, rng, args.tasks)]
     # Plan before creating any folder: a planner failure leaves nothing behind.
     steps, panels, rows = _plan_sequence(env, planner, args.backend, sequence)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:
+        raise AntplanError(f"{out}: cannot write here ({exc.strerror or exc})") from None
     os.chmod(tmp, 0o777 & ~_UMASK)
     try:
         total = _write_demo(tmp, env, args.backend, steps, panels, rows)

@@ -92,13 +92,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_new(args: argparse.Namespace) -> int:
-    from antplan.commands._flags import domain_arg, world_config
-    from antplan.core.errors import AntplanError
-    from antplan.core.io import write_json_atomic
+    from antplan.commands._flags import MAX_SEED, bounded, domain_arg, world_config
+    from antplan.core.io import check_output_file, write_json_atomic
 
     domain = domain_arg(args.domain)
-    if args.seed < 0:
-        raise AntplanError(f"--seed {args.seed}: expected a non-negative integer")
+    bounded(args.seed, "--seed", 0, MAX_SEED)
+    check_output_file(args.output)
     config = world_config(args, domain)
     env = domain.generate(args.seed, config)
     write_json_atomic(args.output, env.to_json())
@@ -109,8 +108,10 @@ def run_new(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     from antplan.commands._inputs import load_env, load_plan, load_state
     from antplan.core.errors import AntplanError
+    from antplan.core.io import check_output_file
     from antplan.domains import domain_of
 
+    check_output_file(args.output)
     env = load_env(args.env)
     state = load_state(env, args.state)
     actions = load_plan(args.plan) if args.plan else []

@@ -110,15 +110,19 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from antplan.commands import _flags as flags
     from antplan.commands._flags import cli_errors, domain_arg, world_config
     from antplan.commands._parallel import ShardBars
-    from antplan.experiments.datagen import parse_range, resolve_backend
+    from antplan.core.io import check_output_folder
+    from antplan.experiments.datagen import resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
 
     domain = domain_arg(args.domain)
+    seeds = flags.seeds_arg(args.envs)
+    _check_numbers(args)
+    check_output_folder(args.output)
     bars = ShardBars()
     with cli_errors():
-        seeds = parse_range(args.envs)
         world = world_config(args, domain)
         cfg = ExperimentConfig(
             envs=(seeds.start, seeds.stop),
@@ -134,14 +138,34 @@ def run(args: argparse.Namespace) -> int:
             world=world.to_json() if world is not None else None,
             domain=domain.name,
         )
+        flags.check_scheduler(args.scheduler)
         try:
             summary = run_evaluation(
-                cfg, args.output, args.workers, args.scheduler, force=args.force, progress=bars
+                cfg,
+                args.output,
+                args.workers,
+                args.scheduler,
+                force=args.force,
+                progress=bars,
+                scheduler_timeout=args.scheduler_timeout,
             )
         finally:
             bars.close()
     print(f"antplan evaluate: {summary}")
     return 0
+
+
+def _check_numbers(args: argparse.Namespace) -> None:
+    """Every numeric option within its range (before anything is created)."""
+    from antplan.commands._flags import MAX_ENVS, MAX_SEED, MEMORY, bounded, check_workers_arg
+
+    bounded(args.sequences, "--sequences", 1, 100_000, MEMORY)
+    bounded(args.length, "--length", 1, 10_000, MEMORY)
+    bounded(args.seed, "--seed", 0, MAX_SEED)
+    bounded(args.prep_iterations, "--prep-iterations", 0, 100_000)
+    if args.oracle_envs is not None:
+        bounded(args.oracle_envs, "--oracle-envs", 0, MAX_ENVS)
+    check_workers_arg(args.workers)
 
 
 def _model_path(model: str | None) -> str | None:

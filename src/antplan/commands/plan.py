@@ -41,7 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="STATE.json",
         help="start state (default: the environment's initial state)",
     )
-    add_backend_option(p, "native when built, else fd; fd with --search or --keep-pddl")
+    add_backend_option(
+        p, "native when built, else fd; fd with --search, --keep-pddl or --time-limit"
+    )
     p.add_argument(
         "--search",
         default=None,
@@ -53,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="planner time limit in seconds (fd default: 60)",
+        help="planner time limit in seconds (fd only; default: 60)",
     )
     p.add_argument(
         "--keep-pddl",
@@ -70,16 +72,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+MAX_TIME_LIMIT = 1e6
+"""Longest --time-limit in seconds (about 11 days)."""
+FD_OPTIONS = (("--search", "search"), ("--keep-pddl", "keep_pddl"), ("--time-limit", "time_limit"))
+"""The options only the fd backend takes: flag and the planner option it sets."""
+
+
 def planner_options(args: argparse.Namespace, name: str) -> dict:
     """The planner options given on the command line, checked against the planner."""
+    from antplan.commands._flags import bounded
     from antplan.core.errors import AntplanError
 
     options: dict = {}
     if args.time_limit is not None:
-        if not args.time_limit > 0:
-            raise AntplanError(f"--time-limit {args.time_limit}: expected seconds > 0")
-        options["time_limit"] = args.time_limit
-    for flag, key in (("--search", "search"), ("--keep-pddl", "keep_pddl")):
+        bounded(args.time_limit, "--time-limit", 0.0, MAX_TIME_LIMIT, "seconds")
+    for flag, key in FD_OPTIONS:
         value = getattr(args, key)
         if value is not None:
             if name != "fd":
@@ -94,15 +101,19 @@ def run(args: argparse.Namespace) -> int:
 
     from antplan.commands._inputs import load_env, load_state, task_arg
     from antplan.core.errors import AntplanError
-    from antplan.core.io import write_json_atomic
+    from antplan.core.io import check_output_file, check_output_folder, write_json_atomic
     from antplan.domains import domain_of
     from antplan.planning import default_planner_name, get_planner
     from antplan.planning.simulate import validate
 
+    if args.output:
+        check_output_file(args.output)
+    if args.keep_pddl:
+        check_output_folder(args.keep_pddl)
     env = load_env(args.env)
     state = load_state(env, args.state)
     task = task_arg(env, args.task, args.task_file)
-    fd_only = args.search is not None or args.keep_pddl is not None
+    fd_only = any(getattr(args, key) is not None for _, key in FD_OPTIONS)
     domain = domain_of(env).name
     name = args.backend or ("fd" if fd_only else default_planner_name(domain))
     planner = get_planner(name, domain=domain, **planner_options(args, name))

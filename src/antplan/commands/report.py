@@ -41,11 +41,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+OUTPUTS = ("table.md", "table.csv", "cost_by_index.png", "example.png", "summary.json")
+
+
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from antplan.core.io import check_output_file, check_output_folder
     from antplan.experiments.report import write_report
 
+    check_output_folder(args.output)
+    for name in OUTPUTS:
+        check_output_file(Path(args.output) / name)
     summary = write_report(args.results, args.output, example=not args.no_example)
     print((Path(args.output) / "table.md").read_text(), end="")
     if summary.get("example"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from antplan.commands._flags import add_domain_option
 from antplan.commands._parallel import add_parallel_options
@@ -45,23 +46,53 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_parallel_options(p, "the datagen and evaluation shards")
     p.add_argument("--seed", type=int, default=0, help="training and evaluation seed")
+    p.add_argument(
+        "--state-source",
+        choices=("random", "sequences", "mixed"),
+        default="random",
+        help="states the data sets label (datagen --state-source; default: random)",
+    )
     add_domain_option(p)
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
+FILES = ("scale.json", "timings.json", "model.pt", "model.config.json", "model.curve.csv",
+         "model.curve.png", "model.quality.json")  # fmt: skip
+FOLDERS = ("data", "data/train", "data/test", "results", "report")
+"""What ``reproduce`` writes inside OUT: each is checked before the first stage starts."""
 
-    from antplan.commands._flags import cli_errors, domain_arg
+
+def _check_outputs(out: Path) -> None:
+    """OUT a writable folder (or creatable) and everything inside of the right kind."""
+    from antplan.core.io import check_output_file, check_output_folder
+
+    check_output_folder(out)
+    for name in FOLDERS:
+        check_output_folder(out / name)
+    for name in FILES:
+        check_output_file(out / name)
+
+
+def run(args: argparse.Namespace) -> int:
+    from antplan.commands._flags import (
+        MAX_SEED,
+        bounded,
+        check_scheduler,
+        check_workers_arg,
+        cli_errors,
+        domain_arg,
+    )
     from antplan.commands._parallel import ShardBars
-    from antplan.experiments.execution import check_workers
     from antplan.experiments.reproduce import SCALES, reproduce
 
     domain = domain_arg(args.domain)
     output = args.output or f"runs/{args.scale}"
+    bounded(args.seed, "--seed", 0, MAX_SEED)
+    check_workers_arg(args.workers)
+    _check_outputs(Path(output))
     bars = ShardBars()
     with cli_errors():
-        check_workers(args.workers)
+        check_scheduler(args.scheduler)
         try:
             reproduce(
                 SCALES[args.scale],
@@ -71,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
                 seed=args.seed,
                 domain=domain.name,
                 progress=bars,
+                scheduler_timeout=args.scheduler_timeout,
+                state_source=args.state_source,
             )
         finally:
             bars.close()

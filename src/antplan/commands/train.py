@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
 
     from antplan.learning.train import TrainConfig, train
 
+    _check_args(args)
     config = TrainConfig(
         train=args.data,
         output=args.output,
@@ -81,12 +82,38 @@ def run(args: argparse.Namespace) -> int:
     )
     from tqdm import tqdm
 
+    from antplan.commands._flags import bar_columns
+
     train(
         config,
         log=lambda msg: print(f"antplan train: {msg}", file=sys.stderr, flush=True),
         progress=lambda steps, desc: tqdm(
-            steps, desc=desc, disable=None, leave=False, mininterval=1.0
+            steps, desc=desc, disable=None, leave=False, mininterval=1.0, ncols=bar_columns()
         ),
     )
     print(config.output)
     return 0
+
+
+SIDECARS = (".config.json", ".curve.csv", ".curve.png", ".quality.json")
+"""The files ``train`` writes beside the checkpoint (``model.pt`` -> ``model.config.json``)."""
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    """Every numeric option in range and every output writable, before any data is read."""
+    from pathlib import Path
+
+    from antplan.commands._flags import MAX_SEED, bounded
+    from antplan.core.io import check_output_file, check_output_folder
+
+    bounded(args.epochs, "--epochs", 1, 100_000)
+    bounded(args.batch_size, "--batch-size", 1, 1 << 16)
+    bounded(args.lr, "--lr", 0.0, 1e3)
+    bounded(args.hidden, "--hidden", 1, 4096)
+    bounded(args.seed, "--seed", 0, MAX_SEED)
+    bounded(args.threads, "--threads", 1, 1024)
+    out = Path(args.output)
+    for path in (out, *(out.with_name(out.stem + s) for s in SIDECARS)):
+        check_output_file(path)
+    if args.cache_dir is not None:
+        check_output_folder(args.cache_dir)

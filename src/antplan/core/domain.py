@@ -117,6 +117,13 @@ class Env(PlanningEnv, Protocol):
     def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
         """The states along ``plan`` from ``state`` where preparation may stop."""
 
+    # -- ground actions (the Gymnasium interface's primitive mode) ------------------------
+    def ground_actions(self) -> tuple[Action, ...]:
+        """Every ground action of the env's PDDL problem, in a fixed order."""
+
+    def applicable_actions(self, state: State) -> list[Action]:
+        """The ground actions whose preconditions hold in ``state``, in ground order."""
+
     # -- shards ----------------------------------------------------------------------------
     def state_columns(self) -> tuple[Column, ...]:
         """The shard columns that hold a state of this env."""

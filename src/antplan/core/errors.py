@@ -13,8 +13,21 @@ def first_line(exc: BaseException, limit: int = 200) -> str:
     """The first line of an exception's message (its type name if empty), cut at a word
     boundary to at most ``limit`` characters, for one-line errors."""
     lines = str(exc).strip().splitlines()
-    text = lines[0].strip() if lines else type(exc).__name__
+    return shorten(lines[0].strip() if lines else type(exc).__name__, limit)
+
+
+def shorten(text: str, limit: int = 200) -> str:
+    """``text`` on one line, cut at a word boundary to at most ``limit`` characters (then
+    ending in ``...``): never in the middle of a word."""
+    text = " ".join(str(text).split())
     if len(text) <= limit:
         return text
-    cut = text[:limit].rsplit(" ", 1)[0]
+    cut = text[: limit - 3]
+    if text[limit - 3] != " " and " " in cut:
+        cut = cut.rsplit(" ", 1)[0]
     return cut.rstrip(" ,;:") + " ..."
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``"1 environment"``, ``"2 environments"``: ``n`` and ``word`` in the right number."""
+    return f"{n:,} {word if n == 1 else (many or word + 's')}"

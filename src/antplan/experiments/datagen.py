@@ -1,10 +1,12 @@
 """Labelled data generation (paper section V-B): states and their anticipatory costs, per seed.
 
 For every environment seed of a range: the environment (``domain.generate(seed, config)``), N
-states to label (``env.sample_states(N)``), the optimal cost of every task from every state and
-V_AP = sum_tau P(tau) V*_tau(s) (Eq. 3), written as one shard (:mod:`antplan.anticipation.labels`).
-Shards are independent of each other and of the worker that computes them, so a run can be
-resumed after any interruption and gives the same bytes as an uninterrupted one.
+states to label (``env.sample_states(N)``, or with ``state_source`` ``sequences``/``mixed`` the
+states task sequences meet, :mod:`antplan.anticipation.states`), the optimal cost of every
+task from every state and V_AP = sum_tau P(tau) V*_tau(s) (Eq. 3), written as one shard
+(:mod:`antplan.anticipation.labels`). Shards are independent of each other and of the worker
+that computes them, so a run can be resumed after any interruption and gives the same bytes as
+an uninterrupted one.
 :func:`run_datagen` is the whole stage (what ``antplan datagen`` and ``reproduce`` call).
 """
 
@@ -23,8 +25,9 @@ from typing import Any
 
 from antplan import __version__
 from antplan.anticipation import labels
+from antplan.anticipation.states import STATE_SOURCES, states_to_label
 from antplan.core.errors import AntplanError, first_line
-from antplan.core.io import SHARDS, atomic_path, file_sha256, shard_path
+from antplan.core.io import SHARDS, atomic_path, shard_path
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 from antplan.experiments.execution import (
     ConfigError,
@@ -112,6 +115,12 @@ class DatagenConfig:
     ``domain`` is left out of :meth:`shard_meta` and the manifest while it is the default
     (``blockworld``), so that folders made before domains existed stay valid and byte-identical;
     any other domain is recorded.
+
+    ``state_source`` is where the states to label come from (``random``, ``sequences`` or
+    ``mixed``, :func:`antplan.anticipation.states.states_to_label`). ``random`` is left out of
+    :meth:`shard_meta` and the manifest, like the default domain, so existing data sets stay
+    valid; the others are recorded with the backend, because the states then follow the plans
+    the backend returns (every backend is exact, but ties between optimal plans may differ).
     """
 
     seeds: range
@@ -119,15 +128,24 @@ class DatagenConfig:
     backend: str
     world: Any = None
     domain: str = DEFAULT_DOMAIN
+    state_source: str = "random"
 
     def __post_init__(self) -> None:
         if self.world is None:
             object.__setattr__(self, "world", get_domain(self.domain).default_config())
         if self.states < 1:
             raise ConfigError("states", self.states, "expected a positive number")
+        if self.state_source not in STATE_SOURCES:
+            expected = f"expected one of {', '.join(STATE_SOURCES)}"
+            raise ConfigError("state_source", f"'{self.state_source}'", expected)
 
     def _domain_field(self) -> dict[str, str]:
         return {} if self.domain == DEFAULT_DOMAIN else {"domain": self.domain}
+
+    def _source_fields(self) -> dict[str, str]:
+        if self.state_source == "random":
+            return {}
+        return {"state_source": self.state_source, "state_source_backend": self.backend}
 
     def shard_meta(self) -> dict[str, Any]:
         """What a shard records about its making and a re-run must match (backend excluded:
@@ -136,6 +154,7 @@ class DatagenConfig:
             "antplan": __version__,
             **self._domain_field(),
             "states": self.states,
+            **self._source_fields(),
             "robot": ROBOT_POLICY,
             "world": self.world.to_json(),
         }
@@ -152,6 +171,7 @@ class LabelJob:
     world: dict
     meta: dict
     domain: str = DEFAULT_DOMAIN
+    state_source: str = "random"
 
 
 def resolve_backend(name: str | None, domain: str = DEFAULT_DOMAIN) -> str:
@@ -182,14 +202,16 @@ def label_shard(job: LabelJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     domain = get_domain(job.domain)
     env = domain.generate(job.seed, domain.config_from_json(job.world))
-    states = env.sample_states(job.states)
+    planner = get_planner(job.backend, domain=job.domain)
+    states = states_to_label(env, job.states, job.state_source, planner)
     t1 = time.perf_counter()
-    costs = task_costs(env, states, get_planner(job.backend, domain=job.domain))
+    costs = task_costs(env, states, planner)
     t2 = time.perf_counter()
-    labels.write_shard(shard_path(job.folder, job.seed), env, states, costs, job.meta)
+    digest = labels.write_shard(shard_path(job.folder, job.seed), env, states, costs, job.meta)
     t3 = time.perf_counter()
     return {
         "seed": job.seed,
+        "sha256": digest,
         "plans": int(costs.size),
         "generate_s": t1 - t0,
         "plan_s": t2 - t1,
@@ -230,34 +252,68 @@ def prepare_data_folder(folder: Path) -> None:
 
 
 def pending_seeds(folder: Path, cfg: DatagenConfig, force: bool = False) -> list[int]:
-    """Seeds whose shard is still to be made. A finished shard of another configuration or
-    version (or a damaged file in its place) is a :class:`FolderConflict` before any work is
-    done, or with ``force`` is redone; then the manifest, which describes the old shards, is
-    removed first."""
-    todo, replaced = [], []
+    """Seeds whose shard is still to be made (see :func:`scan_shards`)."""
+    return scan_shards(folder, cfg, force)[0]
+
+
+def scan_shards(
+    folder: Path, cfg: DatagenConfig, force: bool = False
+) -> tuple[list[int], dict[int, str]]:
+    """(seeds still to make, sha256 of every verified finished shard).
+
+    Every existing shard is verified against the manifest's sha256 (when it lists it) or its
+    checksum record; a damaged or uncertified one is redone, with a warning. A verified shard
+    of another configuration or version is a :class:`FolderConflict` before any work is done,
+    or with ``force`` is redone. When anything is redone the manifest, which describes the old
+    shards, is removed first."""
+    todo, replaced, digests = [], [], {}
     expected = {"format": labels.FORMAT_VERSION, **cfg.shard_meta()}
+    listed = _manifest_digests(folder)
     for seed in cfg.seeds:
         path = shard_path(folder, seed)
         if not path.exists():
             todo.append(seed)
             continue
         try:
+            # its own record first: a certified shard rewritten since the manifest is intact
+            record = labels.recorded_sha256(path)
+            digest = labels.verify_shard(path, record or listed.get(path.name))
             meta = labels.shard_metadata(path)
-        except AntplanError as exc:
-            conflict = FolderConflict(str(exc), "replace it", other_folder=False)
-        else:
-            diff = _mismatch(meta, {**expected, "seed": seed})
-            if diff is None:
-                continue
-            problem = f"{path}: made by another configuration or version ({diff})"
-            conflict = FolderConflict(problem, "replace it")
+        except AntplanError as exc:  # damaged, uncertified or unreadable: ours to redo
+            log.warning("%s; making it again", exc)
+            todo.append(seed)
+            replaced.append(seed)
+            continue
+        diff = _mismatch(meta, {**expected, "seed": seed})
+        if diff is None:
+            digests[seed] = digest
+            continue
+        conflict = FolderConflict(
+            f"{path}: made by another configuration or version ({diff})", "replace it"
+        )
         if not force:
             raise conflict
         todo.append(seed)
         replaced.append(seed)
     if replaced:
         (folder / labels.MANIFEST).unlink(missing_ok=True)
-    return todo
+    return todo, digests
+
+
+def _manifest_digests(folder: Path) -> dict[str, str]:
+    """Shard file name -> sha256 as the folder's manifest lists them ({} without a usable one)."""
+    if not (folder / labels.MANIFEST).is_file():
+        return {}
+    try:
+        data = labels.read_manifest(folder)
+    except AntplanError as exc:
+        log.warning("%s; ignoring it (it is written again at the end)", exc)
+        return {}
+    return {
+        Path(s["file"]).name: s["sha256"]
+        for s in data["shards"]
+        if isinstance(s.get("sha256"), str)
+    }
 
 
 def _mismatch(got: dict, expected: dict) -> str | None:
@@ -270,14 +326,19 @@ def _mismatch(got: dict, expected: dict) -> str | None:
     return None
 
 
-def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
+def manifest(
+    folder: Path, cfg: DatagenConfig, split: str, digests: dict[int, str] | None = None
+) -> dict[str, Any]:
     """The data set's manifest: configuration, version, git revision and the shard list
-    (no timestamps or timings, so it is as reproducible as the shards)."""
+    (no timestamps or timings, so it is as reproducible as the shards). Each shard is verified
+    against ``digests[seed]`` (what this run verified or wrote) or else its checksum record."""
     import pyarrow.parquet as pq
 
     shards = []
+    digests = digests or {}
     for seed in cfg.seeds:
         path = shard_path(folder, seed)
+        digest = labels.verify_shard(path, digests.get(seed))
         n_tasks = len(labels.read_shard_env_json(path)["tasks"])
         shards.append(
             {
@@ -285,7 +346,7 @@ def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
                 "file": path.relative_to(folder).as_posix(),
                 "states": pq.read_metadata(path).num_rows,
                 "tasks": n_tasks,
-                "sha256": file_sha256(path),
+                "sha256": digest,
             }
         )
     config = {
@@ -293,6 +354,7 @@ def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
         **cfg._domain_field(),
         "split": split,
         "states": cfg.states,
+        **cfg._source_fields(),
         "planner": cfg.backend,  # the key predates the backend/policy names
         "robot": ROBOT_POLICY,
         "world": cfg.world.to_json(),
@@ -310,20 +372,29 @@ def manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
     }
 
 
-def write_manifest(folder: Path, cfg: DatagenConfig, split: str) -> dict[str, Any]:
+def write_manifest(
+    folder: Path, cfg: DatagenConfig, split: str, digests: dict[int, str] | None = None
+) -> dict[str, Any]:
     """Write ``folder/manifest.json`` (mode 0644) and return it."""
-    data = manifest(folder, cfg, split)
+    data = manifest(folder, cfg, split, digests)
     with atomic_path(folder / labels.MANIFEST) as tmp:
         os.chmod(tmp, 0o644)
         tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     return data
 
 
+def _local(n: int) -> str:
+    return f"{n} local worker{'s' if n != 1 else ''}"
+
+
 def label_jobs(folder: Path, cfg: DatagenConfig, seeds: Iterable[int]) -> list[LabelJob]:
     """One :class:`LabelJob` per seed (absolute folder: workers may run elsewhere)."""
     world, meta = cfg.world.to_json(), cfg.shard_meta()
     root = str(folder.resolve())
-    return [LabelJob(root, s, cfg.states, cfg.backend, world, meta, cfg.domain) for s in seeds]
+    return [
+        LabelJob(root, s, cfg.states, cfg.backend, world, meta, cfg.domain, cfg.state_source)
+        for s in seeds
+    ]
 
 
 @dataclass(frozen=True)
@@ -356,35 +427,37 @@ def run_datagen(
     scheduler: str | None = None,
     force: bool = False,
     progress: Progress | None = None,
+    scheduler_timeout: float | None = None,
 ) -> DatagenSummary:
-    """Make (or resume) the data set of ``cfg`` in ``folder``: every missing shard, then the
-    manifest. ``workers`` local processes or the Dask ``scheduler`` (see
-    :func:`~antplan.experiments.execution.run_shards`); ``progress`` hears of every shard
-    (stage ``datagen``). Messages go to the ``antplan.experiments.datagen`` logger."""
+    """Make (or resume) the data set of ``cfg`` in ``folder``: every missing (or damaged)
+    shard, then the manifest. ``workers`` local processes or the Dask ``scheduler`` (see
+    :func:`~antplan.experiments.execution.run_shards`; ``scheduler_timeout`` bounds the wait
+    for its first worker); ``progress`` hears of every shard (stage ``datagen``). Messages go
+    to the ``antplan.experiments.datagen`` logger."""
     folder = Path(folder)
     check_workers(workers)
     for warning in split_warnings(cfg.seeds, folder):
         log.warning("%s", warning)
     prepare_data_folder(folder)
-    todo = pending_seeds(folder, cfg, force=force)
-    where = (
-        f"scheduler {scheduler}"
-        if scheduler
-        else f"{local_workers(workers, len(todo))} local workers"
-    )
+    todo, digests = scan_shards(folder, cfg, force=force)
+    where = f"scheduler {scheduler}" if scheduler else _local(local_workers(workers, len(todo)))
     log.info(
-        "%d environments x %d states, planner %s; %d shards already done, %s",
+        "%d environments x %d %s states, planner %s; %d shards already done, %s",
         len(cfg.seeds),
         cfg.states,
+        cfg.state_source,
         cfg.backend,
         len(cfg.seeds) - len(todo),
         f"{len(todo)} to make on {where}" if todo else "nothing to make",
     )
     t0 = time.perf_counter()
     jobs = label_jobs(folder, cfg, todo)
-    results = run_stage("datagen", label_shard, jobs, workers, scheduler, progress)
+    results = run_stage(
+        "datagen", label_shard, jobs, workers, scheduler, progress, scheduler_timeout
+    )
     worker = {k: float(sum(r[k] for r in results)) for k in ("generate_s", "plan_s", "write_s")}
-    data = write_manifest(folder, cfg, intended_split(cfg.seeds, folder))
+    digests.update({r["seed"]: r["sha256"] for r in results})
+    data = write_manifest(folder, cfg, intended_split(cfg.seeds, folder), digests)
     wall = time.perf_counter() - t0
     plans = sum(r["plans"] for r in results)
     return DatagenSummary(folder, len(todo), plans, wall, worker, data)

@@ -5,7 +5,10 @@ the same environments, start states (a random placement, robot at the start) and
 all drawn from streams seeded by ``(seed, env seed, sequence index)``. One row per executed task
 is written to ``OUT/shards/env-<seed:06d>.parquet`` (one shard per environment, atomically);
 ``OUT/config.json`` holds the :class:`ExperimentConfig`. A re-run skips finished shards and
-refuses a folder made with another configuration. :func:`run_evaluation` is the whole stage.
+refuses a folder made with another configuration. Every shard is certified by its writer (a
+``.sha256`` record beside it, :func:`antplan.anticipation.labels.write_certified`); a re-run redoes
+a damaged or uncertified shard, and :func:`load_rows` reads exactly the shards of the folder's
+configuration, verified. :func:`run_evaluation` is the whole stage.
 
 Row columns: ``env`` (int32), ``sequence`` (int32), ``index`` (int16, 0-based task index),
 ``planner`` (string: the policy), ``task`` (string), ``cost`` (int64, the executed plan's cost),
@@ -29,10 +32,11 @@ import numpy as np
 
 from antplan import __version__
 from antplan.anticipation.cost import draw_tasks
+from antplan.anticipation.labels import verify_shard, write_certified
 from antplan.anticipation.planners import LEARNED, MAX_CANDIDATES, ORACLES, POLICY_NAMES
 from antplan.core.domain import Env, State, Task
-from antplan.core.errors import AntplanError
-from antplan.core.io import SHARDS, atomic_path, read_json, shard_path, write_json_atomic
+from antplan.core.errors import AntplanError, first_line
+from antplan.core.io import SHARDS, read_json, shard_path, write_json_atomic
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 from antplan.experiments.execution import (
     ConfigError,
@@ -368,10 +372,11 @@ def evaluate_shard(job: EvalJob) -> dict[str, Any]:
             add_rows(cols, job.env_seed, s, name, run)
             per_policy[name] += sum(run.seconds) + run.prep_seconds
     table = rows_table(cols, cfg.fingerprint())
-    with atomic_path(shard_path(job.folder, job.env_seed)) as tmp:
-        pq.write_table(table, tmp, compression="zstd")
+    path = shard_path(job.folder, job.env_seed)
+    digest = write_certified(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
     return {
         "env": job.env_seed,
+        "sha256": digest,
         "rows": table.num_rows,
         "seconds": time.perf_counter() - t0,
         "planner_seconds": per_policy,
@@ -418,11 +423,9 @@ def _check_config(folder: Path, cfg: ExperimentConfig) -> None:
 def prepare_results_folder(folder: Path, cfg: ExperimentConfig, force: bool = False) -> list[int]:
     """Write/check ``config.json``; return the environment seeds still to evaluate.
 
-    A folder or shard of another configuration is a :class:`FolderConflict` (with ``force``:
-    redone); an unreadable shard is an error whatever ``force`` says (delete it by hand).
+    A folder or a (verified) shard of another configuration is a :class:`FolderConflict`
+    (with ``force``: redone); a damaged or uncertified shard is redone, with a warning.
     """
-    import pyarrow.parquet as pq
-
     if (folder / CONFIG).exists() and not force:
         _check_config(folder, cfg)
     try:
@@ -436,10 +439,13 @@ def prepare_results_folder(folder: Path, cfg: ExperimentConfig, force: bool = Fa
             todo.append(seed)
             continue
         try:
-            meta = pq.read_schema(shard).metadata or {}
-        except Exception as exc:  # noqa: BLE001 - any reader failure: the shard is damaged
-            raise AntplanError(f"{shard}: unreadable ({exc}); delete it and re-run") from None
-        if meta.get(META_KEY) != cfg.fingerprint().encode():
+            verify_shard(shard)
+            fingerprint = _shard_fingerprint(shard)
+        except AntplanError as exc:  # damaged, uncertified or unreadable: ours to redo
+            log.warning("%s; running it again", exc)
+            todo.append(seed)
+            continue
+        if fingerprint != cfg.fingerprint():
             if not force:
                 raise FolderConflict(
                     f"{shard}: made by another configuration", "replace it", other_folder=False
@@ -449,15 +455,48 @@ def prepare_results_folder(folder: Path, cfg: ExperimentConfig, force: bool = Fa
     return todo
 
 
+def _shard_fingerprint(shard: Path) -> str | None:
+    """The configuration fingerprint a result shard was tagged with (None: no tag)."""
+    import pyarrow.parquet as pq
+
+    try:
+        meta = pq.read_schema(shard).metadata or {}
+    except Exception as exc:  # noqa: BLE001 - any reader failure: the shard is damaged
+        raise AntplanError(f"{shard}: unreadable ({first_line(exc)})") from None
+    tag = meta.get(META_KEY)
+    return tag.decode(errors="replace") if tag is not None else None
+
+
+def result_shards(folder: str | Path) -> list[Path]:
+    """The shards of the folder's ``config.json`` (one per environment seed), each verified
+    against its checksum record and the configuration's fingerprint."""
+    folder = Path(folder)
+    cfg = load_config(folder)
+    paths = [shard_path(folder, seed) for seed in cfg.seeds]
+    missing = [p for p in paths if not p.exists()]
+    if missing:
+        raise AntplanError(
+            f"{folder}: {len(missing)} of {len(paths)} result shards missing (first: "
+            f"{missing[0].name}); run the evaluation (again) to finish it"
+        )
+    for p in paths:
+        verify_shard(p)
+        if _shard_fingerprint(p) != cfg.fingerprint():
+            raise AntplanError(f"{p}: made by another configuration than {folder / CONFIG}")
+    return paths
+
+
 def load_rows(folder: str | Path) -> dict[str, np.ndarray]:
-    """All rows of a results folder as numpy columns (planner and task as object arrays)."""
+    """The rows of a results folder as numpy columns (planner and task as object arrays):
+    exactly the verified shards of its configuration (:func:`result_shards`)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    files = sorted((Path(folder) / SHARDS).glob("env-*.parquet"))
-    if not files:
-        raise AntplanError(f"{folder}: no result shards under {SHARDS}/ (run the evaluation)")
-    table = pa.concat_tables([pq.read_table(f) for f in files])
+    files = result_shards(folder)
+    try:
+        table = pa.concat_tables([pq.read_table(f) for f in files])
+    except Exception as exc:  # noqa: BLE001 - verified bytes that pyarrow still refuses
+        raise AntplanError(f"{folder}: unreadable result shards ({first_line(exc)})") from None
     out = {}
     for c in COLUMNS:
         col = table.column(c)
@@ -466,6 +505,18 @@ def load_rows(folder: str | Path) -> dict[str, np.ndarray]:
         else:
             out[c] = col.to_numpy(zero_copy_only=False)
     return out
+
+
+def check_model(path: str) -> None:
+    """Refuse a checkpoint that does not load or whose weights are not all finite (before
+    any output is made: such a model would silently rank every state the same)."""
+    import torch
+
+    est = load_estimator(path)
+    bad = [n for n, w in est.model.named_parameters() if not bool(torch.isfinite(w).all())]
+    if bad or not np.isfinite(est.target_scale):
+        what = f"weights '{bad[0]}'" if bad else "target_scale"
+        raise AntplanError(f"{path}: model {what} are not finite (NaN or infinite); retrain it")
 
 
 # -- the stage --------------------------------------------------------------------------------
@@ -495,14 +546,18 @@ def run_evaluation(
     scheduler: str | None = None,
     force: bool = False,
     progress: Progress | None = None,
+    scheduler_timeout: float | None = None,
 ) -> EvaluationSummary:
     """Evaluate ``cfg`` into ``folder`` (resumable: finished environments are skipped).
 
-    ``workers`` local processes or the Dask ``scheduler``; ``progress`` hears of every
+    ``workers`` local processes or the Dask ``scheduler`` (waiting at most
+    ``scheduler_timeout`` s for a worker); ``progress`` hears of every
     environment (stage ``evaluate``). Messages go to the ``antplan.experiments.evaluate`` logger.
     """
     folder = Path(folder)
     check_workers(workers)
+    if cfg.needs_model:
+        check_model(cfg.model)
     todo = prepare_results_folder(folder, cfg, force=force)
     n_workers = 1 if scheduler else local_workers(workers, len(todo))
     log.info(
@@ -513,12 +568,16 @@ def run_evaluation(
         ",".join(cfg.policies),
         len(cfg.seeds) - len(todo),
         len(todo),
-        f"scheduler {scheduler}" if scheduler else f"{n_workers} local workers",
+        f"scheduler {scheduler}"
+        if scheduler
+        else f"{n_workers} local worker{'s' if n_workers != 1 else ''}",
     )
     threads = 1 if (scheduler or n_workers > 1) else None
     jobs = [EvalJob(str(folder.resolve()), s, cfg.to_json(), threads) for s in todo]
     t0 = time.perf_counter()
-    results = run_stage("evaluate", evaluate_shard, jobs, n_workers, scheduler, progress)
+    results = run_stage(
+        "evaluate", evaluate_shard, jobs, n_workers, scheduler, progress, scheduler_timeout
+    )
     totals: dict[str, float] = {}
     for result in results:
         for k, v in result["planner_seconds"].items():

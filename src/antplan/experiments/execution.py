@@ -4,17 +4,24 @@
 arguments, one call per item. Each call does its own I/O (for instance writes its shard to a
 shared folder) and returns a small summary, which is yielded as soon as it completes (in
 completion order, not item order). The first failure cancels what has not started and is
-re-raised.
+re-raised. A failure of the machinery itself (a local worker killed, e.g. by the out-of-memory
+killer; the Dask scheduler gone) is a :class:`MachineryError`, one line that says what failed and
+that re-running resumes: every finished shard is kept.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from antplan.core.errors import AntplanError, first_line
+
+log = logging.getLogger(__name__)
+
+RESUME = "finished shards are kept; re-run the same command to resume"
 
 Progress = Callable[[str, int, int, Any], None]
 """``progress(stage, done, total, result)``: called with ``(stage, 0, total, None)`` before a
@@ -32,6 +39,7 @@ FIELD_NAMES = {
     "oracle_envs": "oracle environments",
     "prep_iterations": "preparation rounds",
     "domain": "domain",
+    "scheduler_timeout": "scheduler timeout",
 }
 
 
@@ -66,6 +74,10 @@ class FolderConflict(AntplanError):
         return f"{self.problem}; {other}{force} to {self.remedy}"
 
 
+class MachineryError(AntplanError):
+    """The execution machinery failed (not the work): a worker process or the scheduler."""
+
+
 def check_workers(workers: int | None) -> None:
     """Reject a worker count below one (None means the default)."""
     if workers is not None and workers < 1:
@@ -86,21 +98,25 @@ def run_shards(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Callable[[Any], None] | None = None,
+    scheduler_timeout: float | None = None,
 ) -> Iterator[Any]:
     """Yield ``fn(item)`` for every item as it completes.
 
     ``scheduler=ADDRESS`` submits one task per item to the Dask distributed scheduler there
     (``dask.distributed.Client(ADDRESS)``; the workers must have antplan installed and see the
-    same file system paths). Otherwise ``workers`` local processes (default: the number of
-    cores; ``1`` runs in this process) started with the ``spawn`` context. ``progress`` is
-    called with every result before it is yielded.
+    same file system paths). A cluster without workers is waited for (with a message), at
+    most ``scheduler_timeout`` seconds when given. Otherwise ``workers`` local processes
+    (default: the number of cores; ``1`` runs in this process) started with the ``spawn``
+    context. ``progress`` is called with every result before it is yielded.
     """
     items = list(items)
     check_workers(workers)
+    if scheduler_timeout is not None and not scheduler_timeout > 0:
+        raise ConfigError("scheduler_timeout", scheduler_timeout, "expected a positive number")
     if not items:
         return
     if scheduler is not None:
-        results = _run_dask(fn, items, scheduler)
+        results = _run_dask(fn, items, scheduler, scheduler_timeout)
     else:
         n = min(workers or default_workers(), len(items))
         results = _run_serial(fn, items) if n == 1 else _run_pool(fn, items, n)
@@ -134,13 +150,26 @@ def _run_pool(fn: Callable, items: list, workers: int) -> Iterator[Any]:
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                result = future.result()
+                result = _pool_result(future)
                 for item in queue:
                     pending.add(pool.submit(fn, item))
                     break
                 yield result
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _pool_result(future) -> Any:
+    """The future's result; a dead worker process becomes one :class:`MachineryError` line."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        return future.result()
+    except BrokenProcessPool:
+        raise MachineryError(
+            "a local worker process died (killed by a signal, e.g. the out-of-memory killer; "
+            f"fewer workers need less memory); {RESUME}"
+        ) from None
 
 
 def _watch_parent(parent: int, interval: float = 0.5) -> None:
@@ -161,24 +190,89 @@ def _watch_parent(parent: int, interval: float = 0.5) -> None:
     threading.Thread(target=watch, name="antplan-parent-watch", daemon=True).start()
 
 
-def _run_dask(fn: Callable, items: list, scheduler: str) -> Iterator[Any]:
+def _run_dask(
+    fn: Callable, items: list, scheduler: str, timeout: float | None = None
+) -> Iterator[Any]:
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError as exc:
         raise ConfigError("scheduler", scheduler, f"needs dask.distributed ({exc})") from None
     try:
         client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise ConfigError("scheduler", scheduler, f"cannot connect ({first_line(exc)})") from None
+    quiet = _quiet_distributed()
+    try:
+        _wait_for_workers(client, scheduler, timeout)
+        yield from _dask_results(client, fn, items, scheduler)
+    finally:
+        _close_quietly(client)
+        quiet()
+
+
+def _quiet_distributed() -> Callable[[], None]:
+    """Silence distributed's own loggers (a lost scheduler makes them print tracebacks while
+    reconnecting; the failure is reported as one line instead); return the undo."""
+    names = ["distributed"] + [
+        n for n in logging.root.manager.loggerDict if n.startswith("distributed.")
+    ]
+    saved = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+
+    def undo() -> None:
+        for n, level in saved.items():
+            logging.getLogger(n).setLevel(level)
+
+    return undo
+
+
+def _wait_for_workers(client, scheduler: str, timeout: float | None) -> None:
+    """Return once the cluster has a worker; say that it is waiting, and give up after
+    ``timeout`` seconds (None: wait as long as it takes)."""
+    if client.scheduler_info().get("workers"):
+        return
+    bound = f"for at most {timeout:g} s" if timeout else "until one joins (no timeout set)"
+    log.warning("Dask scheduler %s has no workers; waiting %s", scheduler, bound)
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise MachineryError(
+            f"Dask scheduler {scheduler}: no worker joined within {timeout:g} s; start workers "
+            "(dask worker ADDRESS) and re-run"
+        ) from None
+
+
+def _dask_results(client, fn: Callable, items: list, scheduler: str) -> Iterator[Any]:
+    """Submit every item and yield results; a lost scheduler is one :class:`MachineryError`."""
+    from concurrent.futures import CancelledError
+
+    from dask.distributed import as_completed
+
+    futures = []
     try:
         futures = [client.submit(fn, item, pure=False, retries=0) for item in items]
-        try:
-            for future in as_completed(futures):
-                yield future.result()
-        finally:
-            client.cancel(futures)
+        for future in as_completed(futures):
+            yield future.result()
+    except (CancelledError, OSError, TimeoutError) as exc:
+        if isinstance(exc, AntplanError):
+            raise
+        raise MachineryError(
+            f"Dask scheduler {scheduler}: connection lost ({type(exc).__name__}; was the "
+            f"scheduler stopped?); {RESUME}"
+        ) from None
     finally:
-        client.close()
+        try:
+            client.cancel(futures)
+        except Exception:  # noqa: BLE001 - the scheduler may be gone: nothing left to cancel
+            pass
+
+
+def _close_quietly(client) -> None:
+    try:
+        client.close(timeout=5)
+    except Exception:  # noqa: BLE001 - closing a client of a dead scheduler may fail
+        pass
 
 
 def local_workers(workers: int | None, n_items: int) -> int:
@@ -194,15 +288,22 @@ def run_stage(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Progress | None = None,
+    scheduler_timeout: float | None = None,
 ) -> list[Any]:
     """:func:`run_shards` for one named stage, reporting to ``progress``; the results in
-    completion order."""
+    completion order. A :class:`MachineryError` names the stage."""
     items = list(items)
     if progress is not None:
         progress(stage, 0, len(items), None)
     done = []
-    for result in run_shards(fn, items, workers=workers, scheduler=scheduler):
-        done.append(result)
-        if progress is not None:
-            progress(stage, len(done), len(items), result)
+    shards = run_shards(
+        fn, items, workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout
+    )
+    try:
+        for result in shards:
+            done.append(result)
+            if progress is not None:
+                progress(stage, len(done), len(items), result)
+    except MachineryError as exc:
+        raise MachineryError(f"{stage}: {exc} ({len(done)} of {len(items)} done)") from None
     return done

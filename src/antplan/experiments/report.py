@@ -1,13 +1,17 @@
 """The evaluation report: the paper's Table I, the cost-per-task-index figure, an example.
 
-Statistics. The unit of pairing is a sequence (environment, sequence index): every planner
-solved the same tasks from the same start. A planner's average cost per task is the mean over all
-its executed tasks; its 95 % interval is the normal interval over per-sequence means. The
-improvement over myopic is 100 (1 - sum of the planner's costs / sum of myopic's costs) over the
-sequences both ran, with a paired percentile bootstrap over sequences (resampling sequences with
-replacement, fixed seed). The fraction of oracle-ap's improvement that ap achieves is
-(myopic - ap) / (myopic - oracle-ap) in summed cost over the sequences all three ran, with the
-same bootstrap.
+Statistics. The unit is a sequence (environment, sequence index): every planner solved the same
+tasks from the same start. Sequences of one environment are correlated (they share its layout,
+costs and task distribution), so every interval is environment-level: a two-stage percentile
+bootstrap that draws environments with replacement, then sequences with replacement inside each
+drawn environment (:func:`bootstrap_sums`), paired (the same resampled units for every policy of
+a comparison), with a fixed seed. Average cost per task is summed cost / tasks; the improvement
+over myopic is 100 (1 - sum of the planner's costs / sum of myopic's) over the sequences both
+ran; net of preparation, the preparation cost is added to the planner's costs; the last-half
+improvement counts tasks with index >= length / 2 only. The fraction of oracle-ap's improvement
+that ap achieves is (myopic - ap) / (myopic - oracle-ap) in summed cost over the sequences all
+three ran. The sequence-level bootstrap (sequences as if independent) is kept as a labelled extra
+interval of the improvement and the fraction only.
 """
 
 from __future__ import annotations
@@ -41,101 +45,190 @@ ORDER = POLICY_NAMES
 """The order of policies in tables and figures."""
 N_BOOT = 10_000
 BOOT_SEED = 0
+BOOT_CHUNK = 250
+"""Resamples per weight matrix (bounds memory: BOOT_CHUNK x sequences floats)."""
 
 
 # -- statistics -------------------------------------------------------------------------------
+def two_stage_draws(
+    sizes: np.ndarray, n: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` two-stage resamples of groups of ``sizes[g]`` units each.
+
+    Returns the group drawn in each of the E slots, ``(n, E)``, and the units drawn inside it,
+    ``(n, E, max(sizes))``: slot j of resample b draws ``sizes[groups[b, j]]`` units of that
+    group with replacement, ``units[b, j, :sizes[groups[b, j]]]`` (the rest is unused).
+    """
+    sizes = np.asarray(sizes, dtype=np.int64)
+    groups = rng.integers(0, len(sizes), size=(n, len(sizes)))
+    drawn = sizes[groups][..., None]
+    # floor(U * size) is uniform on 0..size-1 (and twice as fast as integers with an array bound)
+    units = (rng.random((n, len(sizes), int(sizes.max()))) * drawn).astype(np.int64)
+    return groups, np.minimum(units, drawn - 1)
+
+
+def draw_weights(sizes: np.ndarray, groups: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """How often each unit (groups in order, units in order inside each) is drawn in each
+    resample of :func:`two_stage_draws`: an ``(n, sum(sizes))`` float matrix."""
+    sizes = np.asarray(sizes, dtype=np.int64)
+    n, total = len(groups), int(sizes.sum())
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    used = np.arange(units.shape[2]) < sizes[groups][..., None]
+    flat = np.arange(n)[:, None, None] * total + offsets[groups][..., None] + units
+    return np.bincount(flat[used], minlength=n * total).reshape(n, total).astype(np.float64)
+
+
+def bootstrap_sums(
+    sizes: Sequence[int], columns: np.ndarray, n_boot: int = N_BOOT, seed: int = BOOT_SEED
+) -> np.ndarray:
+    """Column sums of ``columns`` (one row per unit, groups in order) over ``n_boot``
+    two-stage resamples (groups, then units within each drawn group): ``(n_boot, K)``.
+
+    Every column sees the same resampled units, so statistics of several columns are paired.
+    ``sizes=[n_units]`` (one group) is the ordinary bootstrap over units.
+    """
+    sizes = np.asarray(sizes, dtype=np.int64)
+    columns = np.asarray(columns, dtype=np.float64)
+    if sizes.ndim != 1 or len(sizes) == 0 or sizes.min() < 1 or columns.shape[0] != sizes.sum():
+        raise AntplanError("bootstrap: needs non-empty groups covering the rows of the columns")
+    rng = np.random.default_rng(seed)
+    out = np.empty((n_boot, columns.shape[1]))
+    for start in range(0, n_boot, BOOT_CHUNK):
+        n = min(BOOT_CHUNK, n_boot - start)
+        out[start : start + n] = draw_weights(sizes, *two_stage_draws(sizes, n, rng)) @ columns
+    return out
+
+
+def percentile_interval(boot: np.ndarray) -> tuple[float, float]:
+    """The 2.5th and 97.5th percentiles of the finite bootstrap values (NaN if there are none)."""
+    boot = np.asarray(boot, dtype=np.float64)
+    boot = boot[np.isfinite(boot)]
+    if not len(boot):
+        return float("nan"), float("nan")
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+QUANTITIES = ("cost", "tasks", "prep", "late_cost")
+"""Per-sequence sums resampled: task costs, tasks, preparation cost, costs of the last half."""
+
+
+class Resampled:
+    """Per-sequence sums of several policies over one set of (env, sequence) units, with their
+    two-stage (environment-level) and sequence-level bootstrap replicates.
+
+    ``stat(f)`` evaluates ``f(get)``, where ``get(policy, quantity)`` gives the summed quantity,
+    on the point sums and on every replicate of both bootstraps.
+    """
+
+    def __init__(self, seqs: dict, keys: list[tuple[int, int]], policies: list[str]) -> None:
+        self.keys, self.policies = keys, policies
+        self.index = {(p, q): j for j, (p, q) in enumerate(_columns(policies))}
+        cols = np.array([[_unit_sums(seqs[p][k])[q] for p, q in self.index] for k in keys])
+        envs = [k[0] for k in keys]
+        sizes = [envs.count(e) for e in sorted(set(envs))]
+        self.environments, self.sequences = len(sizes), len(keys)
+        self.point = cols.sum(axis=0)
+        self.env_boot = bootstrap_sums(sizes, cols)
+        self.seq_boot = bootstrap_sums([len(keys)], cols)
+
+    def stat(self, f) -> dict[str, float]:
+        """{point, lo, hi} environment-level and {seq_lo, seq_hi} sequence-level."""
+        nan = float("nan")
+
+        def on(sums):
+            return lambda p, q: sums[..., self.index[(p, q)]]
+
+        with np.errstate(divide="ignore", invalid="ignore"):
+            point = float(f(on(self.point)))
+            env = f(on(self.env_boot)) if self.environments > 1 else np.array([nan])
+            seq = f(on(self.seq_boot)) if self.sequences > 1 else np.array([nan])
+        lo, hi = percentile_interval(env)
+        seq_lo, seq_hi = percentile_interval(seq)
+        return {"point": point, "lo": lo, "hi": hi, "seq_lo": seq_lo, "seq_hi": seq_hi}
+
+
+def _columns(policies: list[str]) -> list[tuple[str, str]]:
+    return [(p, q) for p in policies for q in QUANTITIES]
+
+
+def _unit_sums(seq: tuple[np.ndarray, float]) -> dict[str, float]:
+    """One sequence's sums: its costs, task count, preparation cost, cost of tasks with index
+    >= length / 2 (the last half)."""
+    costs, prep = seq
+    late = np.arange(len(costs)) >= len(costs) / 2
+    return {
+        "cost": float(costs.sum()),
+        "tasks": float(len(costs)),
+        "prep": float(prep),
+        "late_cost": float(costs[late].sum()),
+    }
+
+
 def improvement(base: np.ndarray, other: np.ndarray) -> float:
     """100 (1 - sum(other) / sum(base)): the percentage by which ``other`` is cheaper."""
     return float(100.0 * (1.0 - np.sum(other) / np.sum(base)))
 
 
-def bootstrap_indices(n: int, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> np.ndarray:
-    """The resampling matrix (n_boot, n) of sequence indices, drawn with replacement."""
-    return np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
-
-
-def paired_bootstrap(
-    base: Sequence[float],
-    other: Sequence[float],
-    n_boot: int = N_BOOT,
-    seed: int = BOOT_SEED,
-    idx: np.ndarray | None = None,
-) -> tuple[float, float, float]:
-    """Improvement of ``other`` over ``base`` (paired per-sequence costs) and its 95 % interval.
-
-    Returns (point estimate, 2.5th percentile, 97.5th percentile) of the bootstrap distribution
-    of :func:`improvement` over resampled sequences.
-    """
-    base, other = np.asarray(base, dtype=np.float64), np.asarray(other, dtype=np.float64)
-    if base.shape != other.shape or base.ndim != 1 or len(base) == 0:
-        raise AntplanError("paired bootstrap: needs two equally long, non-empty cost vectors")
-    idx = bootstrap_indices(len(base), n_boot, seed) if idx is None else idx
-    boot = 100.0 * (1.0 - other[idx].sum(axis=1) / base[idx].sum(axis=1))
-    lo, hi = np.percentile(boot, [2.5, 97.5])
-    return improvement(base, other), float(lo), float(hi)
-
-
-def fraction_bootstrap(
-    base, ap, oracle, n_boot: int = N_BOOT, seed: int = BOOT_SEED
-) -> tuple[float, float, float]:
-    """(myopic - ap) / (myopic - oracle) in summed cost, with a paired 95 % bootstrap interval."""
-    base, ap, oracle = (np.asarray(x, dtype=np.float64) for x in (base, ap, oracle))
-    idx = bootstrap_indices(len(base), n_boot, seed)
-    b, a, o = base[idx].sum(axis=1), ap[idx].sum(axis=1), oracle[idx].sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        boot = (b - a) / (b - o)
-    boot = boot[np.isfinite(boot)]
-    gap = base.sum() - oracle.sum()
-    point = float((base.sum() - ap.sum()) / gap) if gap != 0 else float("nan")
-    if not len(boot):
-        return point, float("nan"), float("nan")
-    lo, hi = np.percentile(boot, [2.5, 97.5])
-    return point, float(lo), float(hi)
-
-
-def mean_ci(per_sequence_means: np.ndarray) -> float:
-    """Half-width of the normal 95 % interval of the mean of per-sequence means."""
-    x = np.asarray(per_sequence_means, dtype=np.float64)
-    return float(1.96 * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
-
-
 # -- tables from rows -------------------------------------------------------------------------
 def sequence_costs(rows: dict[str, np.ndarray]) -> dict[str, dict[tuple[int, int], np.ndarray]]:
     """planner -> {(env, sequence): cost of each task in index order}."""
-    out: dict[str, dict[tuple[int, int], np.ndarray]] = {}
+    return {p: {k: v[0] for k, v in d.items()} for p, d in sequences(rows).items()}
+
+
+def sequences(rows: dict[str, np.ndarray]) -> dict[str, dict[tuple[int, int], tuple]]:
+    """planner -> {(env, sequence): (cost of each task in index order, preparation cost)}."""
+    costs: dict[str, dict[tuple[int, int], list]] = {}
+    prep: dict[tuple[str, tuple[int, int]], float] = {}
     order = np.lexsort((rows["index"], rows["sequence"], rows["env"]))
     for i in order:
-        key = (int(rows["env"][i]), int(rows["sequence"][i]))
-        out.setdefault(rows["planner"][i], {}).setdefault(key, []).append(int(rows["cost"][i]))
-    return {p: {k: np.array(v) for k, v in d.items()} for p, d in out.items()}
+        p, key = rows["planner"][i], (int(rows["env"][i]), int(rows["sequence"][i]))
+        costs.setdefault(p, {}).setdefault(key, []).append(int(rows["cost"][i]))
+        prep[(p, key)] = prep.get((p, key), 0.0) + float(rows["prep_cost"][i])
+    return {p: {k: (np.array(v), prep[(p, k)]) for k, v in d.items()} for p, d in costs.items()}
 
 
-def paired(costs, a: str, b: str) -> tuple[np.ndarray, np.ndarray, list]:
-    """Per-sequence total costs of ``a`` and ``b`` over the sequences both ran."""
-    keys = sorted(set(costs[a]) & set(costs[b]))
-    return (
-        np.array([costs[a][k].sum() for k in keys], dtype=np.float64),
-        np.array([costs[b][k].sum() for k in keys], dtype=np.float64),
-        keys,
-    )
+class Panels:
+    """The :class:`Resampled` sums of every set of sequences a comparison needs, made once per
+    set (so every comparison on the same sequences sees the same resampled units)."""
+
+    def __init__(self, seqs: dict) -> None:
+        self.seqs = seqs
+        self._cache: dict[tuple, Resampled] = {}
+
+    def over(self, *policies: str) -> Resampled | None:
+        """The sequences all of ``policies`` ran, with every policy that ran all of them."""
+        keys = sorted(set.intersection(*(set(self.seqs[p]) for p in policies)))
+        if not keys:
+            return None
+        if tuple(keys) not in self._cache:
+            covering = [p for p in self.seqs if set(keys) <= set(self.seqs[p])]
+            self._cache[tuple(keys)] = Resampled(self.seqs, keys, covering)
+        return self._cache[tuple(keys)]
 
 
-def policy_entry(rows: dict[str, np.ndarray], costs, p: str) -> dict[str, Any]:
-    """Table I's row of policy ``p``: costs, interval, improvement over myopic, the paper's."""
-    seqs = costs[p]
-    means = np.array([v.mean() for v in seqs.values()])
+def _pct(f):
+    return lambda get: 100.0 * f(get)
+
+
+def policy_entry(rows: dict[str, np.ndarray], panels: Panels, p: str) -> dict[str, Any]:
+    """Table I's row of policy ``p``: costs and intervals, improvement over myopic (plain, net of
+    preparation, over the last half of each sequence), the paper's figures."""
+    own = panels.over(p)
+    avg = own.stat(lambda get: get(p, "cost") / get(p, "tasks"))
     mask = rows["planner"] == p
+    n_seq = own.sequences
     entry = {
         "planner": p,
         "label": LABELS.get(p, p),
-        "environments": len({k[0] for k in seqs}),
-        "sequences": len(seqs),
+        "environments": own.environments,
+        "sequences": n_seq,
         "tasks": int(mask.sum()),
-        "avg_cost": float(rows["cost"][mask].mean()),
-        "ci95": mean_ci(means),
-        "improvement_pct": None,
-        "improvement_lo": None,
-        "improvement_hi": None,
+        "avg_cost": avg["point"],
+        "avg_cost_lo": avg["lo"],
+        "avg_cost_hi": avg["hi"],
+        "ci95": (avg["hi"] - avg["lo"]) / 2,
+        **dict.fromkeys(IMPROVEMENT_KEYS),
         "paper_avg_cost": PAPER.get(p),
         "paper_improvement_pct": (
             round(100 * (1 - PAPER[p] / PAPER["myopic"]), 1)
@@ -144,129 +237,215 @@ def policy_entry(rows: dict[str, np.ndarray], costs, p: str) -> dict[str, Any]:
         ),
         "seconds_per_task": float(rows["seconds"][mask].mean()),
         "candidates_per_task": float(rows["candidates"][mask].mean()),
+        "single_candidate_fraction": float((rows["candidates"][mask] <= 1).mean()),
         "deviated_fraction": float(rows["deviated"][mask].mean()) if "deviated" in rows else None,
-        "prep_cost_per_sequence": float(rows["prep_cost"][mask].sum() / len(seqs)),
-        "prep_seconds_per_sequence": float(rows["prep_seconds"][mask].sum() / len(seqs)),
+        "prep_cost_per_sequence": float(own.point[own.index[(p, "prep")]] / n_seq),
+        "prep_seconds_per_sequence": float(rows["prep_seconds"][mask].sum() / n_seq),
         "total_seconds": float(rows["seconds"][mask].sum() + rows["prep_seconds"][mask].sum()),
     }
-    if p != "myopic" and "myopic" in costs:
-        base, other, keys = paired(costs, "myopic", p)
-        if keys:
-            point, lo, hi = paired_bootstrap(base, other)
-            entry.update(
-                improvement_pct=point,
-                improvement_lo=lo,
-                improvement_hi=hi,
-                myopic_same_sequences=float(
-                    base.sum() / sum(len(costs["myopic"][k]) for k in keys)
-                ),
-            )
+    if p != "myopic" and "myopic" in panels.seqs:
+        entry.update(_improvements(panels, p))
     return entry
 
 
-def oracle_fraction(costs) -> dict[str, Any] | None:
-    """The fraction of oracle-ap's improvement that ap achieves, where all three ran."""
-    if not all(p in costs for p in ("myopic", "ap", "oracle-ap")):
-        return None
-    keys = sorted(set(costs["myopic"]) & set(costs["ap"]) & set(costs["oracle-ap"]))
-    if not keys:
-        return None
-    tot = {
-        p: np.array([costs[p][k].sum() for k in keys], dtype=np.float64)
-        for p in ("myopic", "ap", "oracle-ap")
-    }
-    point, lo, hi = fraction_bootstrap(tot["myopic"], tot["ap"], tot["oracle-ap"])
-    n_tasks = sum(len(costs["myopic"][k]) for k in keys)
+IMPROVEMENT_KEYS = (
+    "improvement_pct",
+    "improvement_lo",
+    "improvement_hi",
+    "improvement_seq_lo",
+    "improvement_seq_hi",
+    "net_improvement_pct",
+    "net_improvement_lo",
+    "net_improvement_hi",
+    "late_improvement_pct",
+    "late_improvement_lo",
+    "late_improvement_hi",
+)
+
+
+def _improvements(panels: Panels, p: str) -> dict[str, Any]:
+    """Improvements of ``p`` over myopic on the sequences both ran."""
+    both = panels.over("myopic", p)
+    if both is None:
+        return {}
+    m = "myopic"
+    plain = both.stat(_pct(lambda get: 1 - get(p, "cost") / get(m, "cost")))
+    net = both.stat(_pct(lambda get: 1 - (get(p, "cost") + get(p, "prep")) / get(m, "cost")))
+    late = both.stat(_pct(lambda get: 1 - get(p, "late_cost") / get(m, "late_cost")))
     return {
-        "environments": len({k[0] for k in keys}),
-        "sequences": len(keys),
-        "myopic": float(tot["myopic"].sum() / n_tasks),
-        "ap": float(tot["ap"].sum() / n_tasks),
-        "oracle_ap": float(tot["oracle-ap"].sum() / n_tasks),
-        "fraction": point,
-        "lo": lo,
-        "hi": hi,
+        "improvement_pct": plain["point"],
+        "improvement_lo": plain["lo"],
+        "improvement_hi": plain["hi"],
+        "improvement_seq_lo": plain["seq_lo"],
+        "improvement_seq_hi": plain["seq_hi"],
+        "net_improvement_pct": net["point"],
+        "net_improvement_lo": net["lo"],
+        "net_improvement_hi": net["hi"],
+        "late_improvement_pct": late["point"],
+        "late_improvement_lo": late["lo"],
+        "late_improvement_hi": late["hi"],
+        "myopic_same_sequences": float(both.point[both.index[(m, "cost")]] / _tasks(both, m)),
     }
+
+
+def _tasks(r: Resampled, p: str) -> float:
+    return float(r.point[r.index[(p, "tasks")]])
+
+
+def oracle_fraction(panels: Panels) -> dict[str, Any] | None:
+    """The fraction of oracle-ap's improvement that ap achieves, where all three ran."""
+    names = ("myopic", "ap", "oracle-ap")
+    if not all(p in panels.seqs for p in names):
+        return None
+    r = panels.over(*names)
+    if r is None:
+        return None
+    frac = r.stat(
+        lambda get: (
+            (get("myopic", "cost") - get("ap", "cost"))
+            / (get("myopic", "cost") - get("oracle-ap", "cost"))
+        )
+    )
+    n_tasks = _tasks(r, "myopic")
+    return {
+        "environments": r.environments,
+        "sequences": r.sequences,
+        "myopic": float(r.point[r.index[("myopic", "cost")]] / n_tasks),
+        "ap": float(r.point[r.index[("ap", "cost")]] / n_tasks),
+        "oracle_ap": float(r.point[r.index[("oracle-ap", "cost")]] / n_tasks),
+        "fraction": frac["point"],
+        "lo": frac["lo"],
+        "hi": frac["hi"],
+        "seq_lo": frac["seq_lo"],
+        "seq_hi": frac["seq_hi"],
+    }
+
+
+STATISTICS = {
+    "unit": "sequence (environment, sequence index); every policy ran the same ones",
+    "interval": "95 % percentile bootstrap, two-stage: environments with replacement, then "
+    "sequences with replacement within each drawn environment; paired (the same resampled "
+    "units for every policy of a comparison); undefined (null) for one environment",
+    "sequence_interval": "the same over sequences alone, as if independent (improvement_seq_*, "
+    "oracle_fraction.seq_*): narrower, kept for comparison only",
+    "net_improvement": "100 (1 - (policy's task costs + its preparation cost) / myopic's task "
+    "costs): preparation charged to the sequence",
+    "late_improvement": "improvement over the tasks with index >= length / 2",
+    "resamples": N_BOOT,
+    "seed": BOOT_SEED,
+}
 
 
 def summarise(rows: dict[str, np.ndarray]) -> dict[str, Any]:
     """Table I (one dict per policy) and the oracle fraction, from the result rows."""
-    costs = sequence_costs(rows)
-    policies = [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER))
-    table = [policy_entry(rows, costs, p) for p in policies]
-    return {"table": table, "oracle_fraction": oracle_fraction(costs)}
+    panels = Panels(sequences(rows))
+    policies = [p for p in ORDER if p in panels.seqs] + sorted(set(panels.seqs) - set(ORDER))
+    table = [policy_entry(rows, panels, p) for p in policies]
+    return {"statistics": STATISTICS, "table": table, "oracle_fraction": oracle_fraction(panels)}
 
 
 def _fmt(x, digits: int = 1) -> str:
     return "" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{digits}f}"
 
 
+def _ival(lo, hi, digits: int = 1, unit: str = " %") -> str:
+    if lo is None or hi is None or not (np.isfinite(lo) and np.isfinite(hi)):
+        return ""
+    return f"[{lo:.{digits}f}, {hi:.{digits}f}]{unit}"
+
+
+def _with_ival(e: dict, key: str) -> str:
+    if e.get(f"{key}_pct") is None:
+        return ""
+    ival = _ival(e.get(f"{key}_lo"), e.get(f"{key}_hi"), unit="")
+    return f"{e[f'{key}_pct']:.1f} %" + (f" {ival}" if ival else "")
+
+
+TABLE_HEADER = (
+    "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
+    "95% CI (environments) | 95% CI (sequences only) | Myopic on the same sequences | "
+    "Paper avg cost | Paper improvement | Prep cost / seq | Improvement net of prep | "
+    "Improvement, last half | Candidates / task | Not myopic's choice | Time / task |"
+)
+
+
 def table_markdown(summary: dict[str, Any]) -> str:
-    lines = [
-        "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
-        "95% CI (paired bootstrap) | Myopic on the same sequences | Paper avg cost | "
-        "Paper improvement | Prep cost / seq | "
-        "Candidates / task | Not myopic's choice | Time / task |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
+    """Table I as markdown, every interval environment-level unless labelled otherwise."""
+    lines = [TABLE_HEADER, "|---|" + "---:|" * (TABLE_HEADER.count("|") - 2)]
     for e in summary["table"]:
         imp = "" if e["improvement_pct"] is None else f"{e['improvement_pct']:.1f} %"
-        ci = (
-            ""
-            if e["improvement_lo"] is None
-            else f"[{e['improvement_lo']:.1f}, {e['improvement_hi']:.1f}] %"
-        )
         paper_imp = "" if e["paper_improvement_pct"] is None else f"{e['paper_improvement_pct']} %"
         lines.append(
             f"| {e['label']} | {e['environments']} | {e['sequences']} | {_fmt(e['avg_cost'])} | "
-            f"± {_fmt(e['ci95'])} | {imp} | {ci} | {_fmt(e.get('myopic_same_sequences'))} | "
+            f"{_ival(e.get('avg_cost_lo'), e.get('avg_cost_hi'), unit='')} | {imp} | "
+            f"{_ival(e['improvement_lo'], e['improvement_hi'])} | "
+            f"{_ival(e.get('improvement_seq_lo'), e.get('improvement_seq_hi'))} | "
+            f"{_fmt(e.get('myopic_same_sequences'))} | "
             f"{_fmt(e['paper_avg_cost'])} | {paper_imp} | "
-            f"{_fmt(e['prep_cost_per_sequence'])} | {_fmt(e['candidates_per_task'])} | "
+            f"{_fmt(e['prep_cost_per_sequence'])} | {_with_ival(e, 'net_improvement')} | "
+            f"{_with_ival(e, 'late_improvement')} | {_fmt(e['candidates_per_task'])} | "
             f"{_fmt(100 * (e['deviated_fraction'] or 0))} % | "
             f"{e['seconds_per_task'] * 1e3:.1f} ms |"
         )
     frac = summary.get("oracle_fraction")
     if frac:
-        lines += [
-            "",
-            f"Fraction of oracle-ap's improvement that ap achieves (on the {frac['environments']} "
-            f"environments, {frac['sequences']} sequences where the oracle ran): "
-            f"{100 * frac['fraction']:.0f} % (95 % CI [{100 * frac['lo']:.0f}, "
-            f"{100 * frac['hi']:.0f}] %); avg cost per task there: myopic {frac['myopic']:.1f}, "
-            f"ap {frac['ap']:.1f}, oracle-ap {frac['oracle_ap']:.1f}.",
-        ]
+        lines += ["", oracle_sentence(frac)]
+    lines += [
+        "",
+        "Intervals: 95 % two-stage bootstrap (environments, then sequences within each; "
+        f"{N_BOOT:,} resamples, seed {BOOT_SEED}); '(sequences only)' treats sequences as "
+        "independent and is too narrow. Net of prep: preparation cost charged to the sequence. "
+        "Last half: tasks with index >= length / 2.",
+    ]
     return "\n".join(lines) + "\n"
 
 
+def oracle_sentence(frac: dict[str, Any]) -> str:
+    """The oracle fraction as one sentence."""
+    pct = "n/a" if frac["fraction"] is None else f"{100 * frac['fraction']:.0f} %"
+    ival = _ival(*(None if x is None else 100 * x for x in (frac["lo"], frac["hi"])), digits=0)
+    return (
+        f"Fraction of oracle-ap's improvement that ap achieves (on the {frac['environments']} "
+        f"environments, {frac['sequences']} sequences where the oracle ran): {pct}"
+        f"{f' (95 % CI {ival})' if ival else ''}; avg cost per task there: myopic "
+        f"{frac['myopic']:.1f}, ap {frac['ap']:.1f}, oracle-ap {frac['oracle_ap']:.1f}."
+    )
+
+
+CSV_KEYS = (
+    "planner",
+    "label",
+    "environments",
+    "sequences",
+    "tasks",
+    "avg_cost",
+    "avg_cost_lo",
+    "avg_cost_hi",
+    "ci95",
+    *IMPROVEMENT_KEYS,
+    "paper_avg_cost",
+    "paper_improvement_pct",
+    "prep_cost_per_sequence",
+    "prep_seconds_per_sequence",
+    "seconds_per_task",
+    "total_seconds",
+    "candidates_per_task",
+    "single_candidate_fraction",
+    "deviated_fraction",
+)
+
+
 def table_csv(summary: dict[str, Any]) -> str:
-    keys = [
-        "planner",
-        "label",
-        "environments",
-        "sequences",
-        "tasks",
-        "avg_cost",
-        "ci95",
-        "improvement_pct",
-        "improvement_lo",
-        "improvement_hi",
-        "paper_avg_cost",
-        "paper_improvement_pct",
-        "prep_cost_per_sequence",
-        "prep_seconds_per_sequence",
-        "seconds_per_task",
-        "total_seconds",
-        "candidates_per_task",
-        "deviated_fraction",
-    ]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(keys)
+    w.writerow(CSV_KEYS)
     for e in summary["table"]:
         w.writerow(
             [
-                "" if e.get(k) is None else (round(e[k], 4) if isinstance(e[k], float) else e[k])
-                for k in keys
+                ""
+                if e.get(k) is None or (isinstance(e[k], float) and not np.isfinite(e[k]))
+                else (round(e[k], 4) if isinstance(e[k], float) else e[k])
+                for k in CSV_KEYS
             ]
         )
     return buf.getvalue()
@@ -276,9 +455,13 @@ def table_csv(summary: dict[str, Any]) -> str:
 def _draw_lines(ax, costs, planners, title: str) -> None:
     for p in planners:
         m = np.array(list(costs[p].values()), dtype=np.float64)  # (sequences, length)
+        env = np.array([k[0] for k in costs[p]])
+        by_env = np.array([m[env == e].mean(axis=0) for e in np.unique(env)])
         x = np.arange(1, m.shape[1] + 1)
         mean = m.mean(axis=0)
-        half = 1.96 * m.std(axis=0, ddof=1) / np.sqrt(len(m)) if len(m) > 1 else 0 * mean
+        # the band is environment-level: the normal interval over per-environment means
+        n = len(by_env)
+        half = 1.96 * by_env.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else 0 * mean
         style = "--" if p.startswith("oracle") else "-"
         (line,) = ax.plot(x, mean, style, marker="o", ms=3, label=LABELS.get(p, p))
         ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.15, lw=0)
@@ -307,7 +490,12 @@ def cost_by_index_png(rows: dict[str, np.ndarray], path: str | Path) -> None:
     panels = 2 if partial else 1
     fig = Figure(figsize=(6.4 * panels, 4.2))
     ax = fig.add_subplot(1, panels, 1)
-    _draw_lines(ax, costs, full, f"{n_env} environments, {len(all_keys)} sequences (95 % bands)")
+    _draw_lines(
+        ax,
+        costs,
+        full,
+        f"{n_env} environments, {len(all_keys)} sequences (95 % bands over environments)",
+    )
     if partial:
         keys = set.intersection(*(set(costs[p]) for p in partial))
         sub = {p: {k: v for k, v in costs[p].items() if k in keys} for p in planners}
@@ -400,5 +588,18 @@ def write_report(results: str | Path, out: str | Path, example: bool = True) -> 
             summary["example"] = example_png(results, rows, out / "example.png")
         except AntplanError as exc:  # e.g. the model file has moved: the rest still stands
             log.warning("no example figure (%s)", exc)
+    summary = json_finite(summary)
     write_json_atomic(out / "summary.json", summary)
     return summary
+
+
+def json_finite(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float replaced by None (JSON has neither; e.g. the
+    interval of a single sequence is undefined)."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_finite(v) for v in obj]
+    return obj

@@ -95,22 +95,27 @@ def scale_json(scale: Scale, seed: int) -> dict[str, Any]:
 
 
 def _datagen_stage(
-    scale: Scale, out: Path, domain: str, workers, scheduler, progress: Progress | None
+    scale: Scale,
+    out: Path,
+    domain: str,
+    parallel: dict,
+    progress: Progress | None,
+    state_source: str = "random",
 ) -> None:
+    """Both data sets; a finished one is only verified (a damaged shard is made again)."""
     from antplan.experiments.datagen import DatagenConfig, resolve_backend, run_datagen
 
     for split, envs in (("train", scale.train_envs), ("test", scale.test_envs)):
         folder = out / "data" / split
-        if (folder / "manifest.json").exists():
-            continue
         log.info("datagen of environments %d:%d x %d states into %s", *envs, scale.states, folder)
         cfg = DatagenConfig(
             seeds=range(*envs),
             states=scale.states,
             backend=resolve_backend(None, domain),
             domain=domain,
+            state_source=state_source,
         )
-        summary = run_datagen(cfg, folder, workers, scheduler, progress=progress)
+        summary = run_datagen(cfg, folder, **parallel, progress=progress)
         log.info("datagen: %s", summary)
 
 
@@ -128,11 +133,13 @@ def _train_stage(scale: Scale, out: Path, seed: int) -> Path:
             seed=seed,
         )
         train(config, log=logging.getLogger("antplan.learning.train").info)
+    else:
+        log.info("train: skipped, %s exists from an earlier run (delete it to retrain)", model)
     return model
 
 
 def _evaluate_stage(
-    scale: Scale, out: Path, model: Path, seed: int, domain: str, workers, scheduler, progress
+    scale: Scale, out: Path, model: Path, seed: int, domain: str, parallel: dict, progress
 ) -> None:
     from antplan.experiments.datagen import resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
@@ -150,7 +157,7 @@ def _evaluate_stage(
         backend=resolve_backend(None, domain),
         domain=domain,
     )
-    summary = run_evaluation(cfg, out / "results", workers, scheduler, progress=progress)
+    summary = run_evaluation(cfg, out / "results", **parallel, progress=progress)
     log.info("evaluate: %s", summary)
 
 
@@ -162,22 +169,30 @@ def reproduce(
     seed: int = 0,
     domain: str = DEFAULT_DOMAIN,
     progress: Progress | None = None,
+    scheduler_timeout: float | None = None,
+    state_source: str = "random",
 ) -> dict[str, Any]:
     """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
 
-    ``workers`` defaults to the scale's (unless a Dask ``scheduler`` is given); ``progress``
-    hears of every shard of the datagen and evaluate stages.
+    ``state_source`` is where the labelled states come from (datagen's ``state_source``;
+    recorded in ``scale.json`` unless it is the default ``random``).
+
+    ``workers`` defaults to the scale's (unless a Dask ``scheduler`` is given, where
+    ``scheduler_timeout`` bounds the wait for a worker); ``progress`` hears of every shard of
+    the datagen and evaluate stages.
     """
     from antplan.experiments.report import write_report
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     workers = workers if workers is not None or scheduler else scale.workers
-    write_json_atomic(out / "scale.json", scale_json(scale, seed))
+    parallel = {"workers": workers, "scheduler": scheduler, "scheduler_timeout": scheduler_timeout}
+    extra = {} if state_source == "random" else {"state_source": state_source}
+    write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})
     timings: dict[str, float] = {}
 
     t = time.perf_counter()
-    _datagen_stage(scale, out, domain, workers, scheduler, progress)
+    _datagen_stage(scale, out, domain, parallel, progress, state_source)
     timings["datagen"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -185,7 +200,7 @@ def reproduce(
     timings["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _evaluate_stage(scale, out, model, seed, domain, workers, scheduler, progress)
+    _evaluate_stage(scale, out, model, seed, domain, parallel, progress)
     timings["evaluate"] = time.perf_counter() - t
 
     t = time.perf_counter()

@@ -9,7 +9,9 @@ checks it against the domain's encoder now), ``graph`` (graph options, e.g. the 
 
 from __future__ import annotations
 
+import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,13 +68,16 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     """Load and check a checkpoint; any problem is a one-line :class:`AntplanError`."""
     path = Path(path)
     try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns about pickle protocols on stderr
+            warnings.simplefilter("ignore")
+            data = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise AntplanError(f"{path}: no such checkpoint") from None
     except Exception as exc:
-        raise AntplanError(
-            f"{path}: not a readable antplan checkpoint ({first_line(exc)})"
-        ) from None
+        why = first_line(exc, 120)
+        if "Weights only load failed" in str(exc):
+            why = "it holds objects other than tensors and plain data"
+        raise AntplanError(f"{path}: not a readable antplan checkpoint ({why})") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise AntplanError(f"{path}: not an antplan checkpoint (field 'format' != '{FORMAT}')")
     if data.get("format_version") != FORMAT_VERSION:
@@ -82,17 +87,48 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         )
     domain = _check_domain(path, data)
     try:
-        config = ModelConfig.from_json(data["model"])
+        config, scale, robot, train = _check_fields(data)
         model = AntModel(config)
         model.load_state_dict(data["state_dict"], strict=True)
-        scale = float(data["target_scale"])
-        robot = bool(data["graph"]["robot"])
-    except (KeyError, TypeError, RuntimeError, AntplanError) as exc:
+    except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, AntplanError) as exc:
         raise AntplanError(f"{path}: damaged checkpoint ({first_line(exc)})") from None
     model.eval()
-    return Checkpoint(
-        model=model, domain=domain, target_scale=scale, robot=robot, train=data.get("train", {})
-    )
+    return Checkpoint(model=model, domain=domain, target_scale=scale, robot=robot, train=train)
+
+
+#: Inclusive bounds of the model shape a checkpoint may ask for (a hand-edited width of 10^9
+#: would otherwise allocate terabytes before the state dict is compared).
+MODEL_LIMITS = {"in_features": (1, 4096), "hidden": (1, 4096), "layers": (1, 64)}
+
+
+def _check_fields(data: dict) -> tuple[ModelConfig, float, bool, dict]:
+    """The checkpoint's model shape, target scale, robot flag and training record, each of
+    the right type and range; the state dict's tensors finite."""
+    shape = data.get("model")
+    if not isinstance(shape, dict) or set(shape) != set(MODEL_LIMITS):
+        raise AntplanError(f"field 'model': expected an object with {', '.join(MODEL_LIMITS)}")
+    for key, (lo, hi) in MODEL_LIMITS.items():
+        v = shape[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise AntplanError(f"field 'model.{key}': expected an integer in [{lo}, {hi}]")
+    scale = data.get("target_scale")
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)):
+        raise AntplanError("field 'target_scale': expected a number")
+    if not math.isfinite(scale) or scale <= 0:
+        raise AntplanError(f"field 'target_scale': expected a finite number > 0, got {scale}")
+    graph = data.get("graph")
+    if not isinstance(graph, dict) or not isinstance(graph.get("robot"), bool):
+        raise AntplanError("field 'graph.robot': expected true or false")
+    train = data.get("train", {})
+    if not isinstance(train, dict):
+        raise AntplanError("field 'train': expected an object")
+    state = data.get("state_dict")
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise AntplanError("field 'state_dict': expected a dict of tensors")
+    for key, tensor in state.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise AntplanError(f"field 'state_dict.{key}': holds NaN or infinite weights")
+    return ModelConfig.from_json(shape), float(scale), graph["robot"], train
 
 
 def _check_domain(path: Path, data: dict) -> str:

@@ -30,9 +30,10 @@ from torch_geometric.data import Data
 
 from antplan.anticipation.labels import (
     EnvLabels,
-    dataset_shards,
+    dataset_checksums,
     read_shard,
     read_shard_env_json,
+    verify_shard,
 )
 from antplan.core.domain import GraphEncoder
 from antplan.core.errors import AntplanError
@@ -220,7 +221,10 @@ def load_graphs(
 
     Returns ``(graphs, built)``; ``built`` is True when the graphs were built (and cached) now.
     """
-    shards = dataset_shards(folder)
+    pairs = dataset_checksums(folder)
+    for shard, sha in pairs:  # a damaged or uncertified shard is refused by name
+        verify_shard(shard, sha)
+    shards = [shard for shard, _ in pairs]
     domain = dataset_domain(shards)
     fp = fingerprint(shards, robot, get_domain(domain).graph)
     cache = Path(cache_dir) if cache_dir is not None else Path(folder) / "cache"
@@ -232,7 +236,7 @@ def load_graphs(
                 return GraphSet(**{k: data[k] for k in _FIELDS}, domain=domain), False
         except Exception:  # unreadable cache: rebuild it
             pass
-    graphs = build_graphs([read_shard(p) for p in shards], robot)
+    graphs = build_graphs([read_shard(p, sha) for p, sha in pairs], robot)
     if use_cache:
         try:
             with atomic_path(path) as tmp:

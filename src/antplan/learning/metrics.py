@@ -25,13 +25,25 @@ def within_env_spearman(estimate: np.ndarray, truth: np.ndarray, env: np.ndarray
     return float(np.mean(rhos)) if rhos else None
 
 
+def _ratio(a: float, b: float) -> float | None:
+    """``a / b``, or None where it is not a finite number (JSON has no NaN or Infinity)."""
+    if b == 0 or not math.isfinite(a) or not math.isfinite(b):
+        return None
+    return a / b
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
 def quality_report(
     estimate: np.ndarray, truth: np.ndarray, env: np.ndarray, train_mean: float
 ) -> dict:
     """Model metrics beside the baseline that always predicts the training mean of V_AP.
 
     The baseline's Spearman is reported as ``None``: the rank correlation of a constant is
-    undefined (it carries no ranking at all).
+    undefined (it carries no ranking at all). Every figure that is not a finite number (e.g.
+    a relative MAE where the mean V_AP is 0) is ``None`` too: the report is strict JSON.
     """
     estimate, truth = np.asarray(estimate, float), np.asarray(truth, float)
     mean_v = float(truth.mean())
@@ -40,16 +52,16 @@ def quality_report(
     return {
         "states": int(len(truth)),
         "environments": int(len(np.unique(env))),
-        "mean_v_ap": mean_v,
+        "mean_v_ap": _finite(mean_v),
         "model": {
-            "mae": mae,
-            "relative_mae": mae / mean_v,
+            "mae": _finite(mae),
+            "relative_mae": _ratio(mae, mean_v),
             "spearman_within_env": within_env_spearman(estimate, truth, np.asarray(env)),
         },
         "mean_predictor": {
-            "prediction": float(train_mean),
-            "mae": base,
-            "relative_mae": base / mean_v,
+            "prediction": _finite(float(train_mean)),
+            "mae": _finite(base),
+            "relative_mae": _ratio(base, mean_v),
             "spearman_within_env": None,
         },
         "notes": "mae in cost units; relative_mae = mae / mean V_AP of these states; "

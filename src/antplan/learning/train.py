@@ -8,7 +8,13 @@ and the computation runs on ``threads`` (default 1) intra-op threads.
 
 Outputs next to ``output`` (e.g. ``model.pt``): the checkpoint, ``model.config.json`` (this
 TrainConfig), ``model.curve.csv`` (per-epoch train/validation MAE), ``model.curve.png`` and
-``model.quality.json`` (the report of :func:`antplan.learning.metrics.quality_report`).
+``model.quality.json`` (the report of :func:`antplan.learning.metrics.quality_report` and the
+decision-level figures of :mod:`antplan.learning.decisions`, both for the kept weights on the
+validation set).
+
+The schedule is the paper's (``epochs`` passes); with a validation set the weights kept are
+those of the epoch with the lowest validation MAE (``best_epoch`` in the checkpoint's ``train``
+record and in the quality report), without one those of the last epoch.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import csv
 import io
 import json
 import logging
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
@@ -61,15 +68,33 @@ class TrainConfig:
     """torch intra-op threads while training (1: tiny batches gain nothing from more)."""
     cache_dir: str | None = None
     """Where graph caches go (default: ``<data>/cache``)."""
+    decision_envs: int = 16
+    """Decision-level quality (:mod:`antplan.learning.decisions`) on the first K validation
+    environments (0: not measured). It costs exact V_AP at every candidate, so it is capped."""
+    decision_sequences: int = 5
+    """Myopic task sequences per environment for the decision-level quality."""
+    decision_length: int = 10
+    """Tasks per sequence for the decision-level quality."""
 
     def __post_init__(self) -> None:
-        for name in ("epochs", "batch_size", "hidden", "threads"):
+        if self.decision_envs < 0:
+            raise AntplanError(
+                f"train config: decision_envs must be at least 0, got {self.decision_envs}"
+            )
+        for name in (
+            "epochs",
+            "batch_size",
+            "hidden",
+            "threads",
+            "decision_sequences",
+            "decision_length",
+        ):
             if getattr(self, name) < 1:
                 raise AntplanError(
                     f"train config: {name} must be at least 1, got {getattr(self, name)}"
                 )
-        if not self.lr > 0:
-            raise AntplanError(f"train config: lr must be positive, got {self.lr}")
+        if not (math.isfinite(self.lr) and self.lr > 0):
+            raise AntplanError(f"train config: lr must be a positive number, got {self.lr}")
 
     def sidecar(self, suffix: str) -> Path:
         """``model.pt`` -> ``model<suffix>`` beside it."""
@@ -119,7 +144,7 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
         opt = torch.optim.Adam(model.parameters(), lr=config.lr, fused=True)
         base_train = float((train_set.y - train_mean).abs().mean())
         log(f"mean predictor ({train_mean:.1f}): train MAE {base_train:.2f}")
-        rows = []
+        rows, best = [], _Best()
         for epoch in range(1, config.epochs + 1):
             te = time.perf_counter()
             order = torch.randperm(len(train_set), generator=gen)
@@ -138,14 +163,41 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
                 val_pred = predict(model, val_set, scale)
                 row["val_mae"] = float(np.abs(val_pred - val_set.y.numpy()).mean())
                 msg += f", val MAE {row['val_mae']:.2f}"
+                best.offer(epoch, row["val_mae"], model)
             log(msg + f" ({row['seconds']:.1f} s)")
             rows.append(row)
+        best_epoch = best.restore(model) or config.epochs
+        if val_set is not None:
+            log(f"kept the weights of epoch {best_epoch} (lowest validation MAE)")
         seconds = time.perf_counter() - t0
-        report = _write_outputs(config, model, train_set, val_set, scale, rows, seconds)
+        _check_finite(model)
+        report = _write_outputs(
+            config, model, train_set, val_set, scale, rows, seconds, best_epoch, log
+        )
         log("quality: " + json.dumps(report, sort_keys=False))
         return report
     finally:
         torch.set_num_threads(threads_before)
+
+
+class _Best:
+    """The weights of the epoch with the lowest finite validation MAE (earliest on ties)."""
+
+    def __init__(self) -> None:
+        self.epoch: int | None = None
+        self.mae = math.inf
+        self.weights: dict[str, torch.Tensor] = {}
+
+    def offer(self, epoch: int, mae: float, model: AntModel) -> None:
+        if math.isfinite(mae) and mae < self.mae:
+            self.epoch, self.mae = epoch, mae
+            self.weights = {k: v.detach().clone() for k, v in model.state_dict().items()}
+
+    def restore(self, model: AntModel) -> int | None:
+        """Load the kept weights into ``model``; their epoch (None if none was offered)."""
+        if self.epoch is not None:
+            model.load_state_dict(self.weights)
+        return self.epoch
 
 
 def _load_data(config: TrainConfig, log: Log) -> tuple[GraphSet, GraphSet | None]:
@@ -171,6 +223,16 @@ def _load_data(config: TrainConfig, log: Log) -> tuple[GraphSet, GraphSet | None
     return train_set, val_set
 
 
+def _check_finite(model: AntModel) -> None:
+    """Refuse to save a model with a NaN or infinite weight (it would rank nothing)."""
+    for name, w in model.named_parameters():
+        if not bool(torch.isfinite(w).all()):
+            raise AntplanError(
+                f"training diverged: weights '{name}' are not finite; nothing was written "
+                "(try a smaller learning rate)"
+            )
+
+
 def _train_epoch(
     model: AntModel,
     opt: torch.optim.Optimizer,
@@ -193,6 +255,11 @@ def _train_epoch(
         g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
         pred = model(x, ei, batch, g1 - g0)
         loss = (pred - y_scaled[g0:g1]).abs().mean()
+        if not bool(torch.isfinite(loss)):
+            raise AntplanError(
+                f"training diverged: the loss is {float(loss.detach())} in {label}, step {k + 1}; "
+                "nothing was written (try a smaller learning rate)"
+            )
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -208,6 +275,8 @@ def _write_outputs(
     scale: float,
     rows: list[dict],
     seconds: float,
+    best_epoch: int,
+    log: Log,
 ) -> dict:
     """Write the checkpoint and its sidecars (config, curve, quality); return the report."""
     train_json = asdict(config)
@@ -217,7 +286,7 @@ def _write_outputs(
         domain=train_set.domain,
         target_scale=scale,
         robot=config.robot_node,
-        train=train_json,
+        train={**train_json, "best_epoch": best_epoch},
     )
     write_json_atomic(config.sidecar(".config.json"), train_json)
     _write_curve(config, rows)
@@ -226,14 +295,43 @@ def _write_outputs(
         "train_seconds": seconds,
         "train_states": len(train_set),
         "train_mean_v_ap": train_mean,
+        "epochs": config.epochs,
+        "best_epoch": best_epoch,
+        "epoch_selection": "lowest validation MAE" if val_set is not None else "last epoch",
     }
     if val_set is not None:
         val_pred = predict(model, val_set, scale)
         report["val"] = quality_report(
             val_pred, val_set.y.numpy(), val_set.env_seed.numpy(), train_mean
         )
+        if config.decision_envs > 0:
+            report["decisions"] = _decisions(config, model, scale, train_set.domain, log)
+            report["decisions"]["spearman_within_env"] = report["val"]["model"][
+                "spearman_within_env"
+            ]
     write_json_atomic(config.sidecar(".quality.json"), report)
     return report
+
+
+def _decisions(config: TrainConfig, model: AntModel, scale: float, domain: str, log: Log) -> dict:
+    """Decision-level quality of the kept weights on the first validation environments."""
+    from antplan.anticipation.labels import dataset_checksums, read_shard_env_json, verify_shard
+    from antplan.domains import env_from_json
+    from antplan.learning.decisions import decision_quality
+    from antplan.learning.estimator import Estimator
+
+    t = time.perf_counter()
+    envs = []
+    for path, sha in dataset_checksums(config.val)[: config.decision_envs]:
+        verify_shard(path, sha)
+        envs.append(env_from_json(read_shard_env_json(path)))
+    est = Estimator(model, scale, config.robot_node, threads=None, domain=domain)
+    out = decision_quality(est, envs, config.decision_sequences, config.decision_length)
+    log(
+        f"decisions: {out['multi_candidate_decisions']} with |G_tau| > 1 on {len(envs)} "
+        f"validation envs ({time.perf_counter() - t:.1f} s)"
+    )
+    return out
 
 
 def _write_curve(config: TrainConfig, rows: list[dict]) -> None:

@@ -23,7 +23,7 @@ from collections.abc import Hashable
 from importlib import util as importlib_util
 from pathlib import Path
 
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, shorten
 from antplan.core.types import Action, Capability, Goal, PlanningEnv, PlanResult, Status
 
 DRIVER_ENV_VAR = "ANTPLAN_FAST_DOWNWARD"
@@ -269,7 +269,7 @@ def _last_line(log: str) -> str:
             last = next((ln.strip() for ln in reversed(inner.splitlines()) if ln.strip()), last)
         except (ValueError, SyntaxError):
             pass
-    return last[:200]
+    return shorten(last)
 
 
 def _log_stats(log: str) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 
 from antplan.core.errors import AntplanError
@@ -18,6 +19,31 @@ RGBA = {
     "purple": (0.5, 0.0, 0.5, 1.0),
     "orange": (1.0, 0.5, 0.0, 1.0),
     "white": (1.0, 1.0, 1.0, 1.0),
+}
+
+
+#: Inclusive range of every field (both ends of a ``[low, high]`` field). The bounds keep a
+#: world generable in bounded memory and time: at most 6 x 10 = 60 locations (the native
+#: planner's location sets are 64-bit masks), roadmaps of at most 5,000 samples x 50
+#: neighbours checked against at most 20 obstacles, and move costs far below 2^40.
+RANGES: dict[str, tuple[float, float]] = {
+    "size": (50.0, 100_000.0),
+    "extra_regions": (0, len(EXTRA_COLOURS)),
+    "locations_per_region": (1, 10),
+    "white_locations": (1, 10),
+    "free_locations": (1, 60),
+    "white_blocks": (0, 60),
+    "obstacles": (0, 20),
+    "obstacle_side": (1.0, 100_000.0),
+    "slot_spacing": (1.0, 10_000.0),
+    "robot_radius": (0.0, 10_000.0),
+    "cost_scale": (0.001, 1000.0),
+    "pick_place_cost": (0, 1_000_000),
+    "tasks": (1, 1000),
+    "two_directive_fraction": (0.0, 1.0),
+    "colour_match": (0.0, 1.0),
+    "roadmap_samples": (0, 5000),
+    "roadmap_neighbours": (1, 50),
 }
 
 
@@ -67,17 +93,7 @@ class WorldConfig:
                 object.__setattr__(self, f.name, value := tuple(value))
             value = _typed(f.name, value, f.default)
             object.__setattr__(self, f.name, value)
-            if isinstance(value, tuple):
-                if len(value) != 2 or value[0] > value[1] or value[0] < 0:
-                    raise AntplanError(
-                        f"config field '{f.name}': expected [low, high], got {value}"
-                    )
-        if self.locations_per_region[0] < 1 or self.white_locations[0] < 1:
-            raise AntplanError("config: every region needs at least one location")
-        if not 0 <= self.colour_match <= 1 or not 0 <= self.two_directive_fraction <= 1:
-            raise AntplanError("config: colour_match and two_directive_fraction must be in [0, 1]")
-        if self.extra_regions[1] > len(EXTRA_COLOURS):
-            raise AntplanError(f"config field 'extra_regions': at most {len(EXTRA_COLOURS)}")
+            _check_range(f.name, value)
         if self.free_locations[0] < 1:
             raise AntplanError("config field 'free_locations': at least one location must be free")
 
@@ -98,6 +114,24 @@ class WorldConfig:
             return cls(**data)
         except TypeError as exc:
             raise AntplanError(f"config: {exc}") from None
+
+
+def _check_range(name: str, value) -> None:
+    """``value`` (a number or ``[low, high]``, already typed) within :data:`RANGES`."""
+    lo, hi = (str(x) if isinstance(x, int) else f"{x:g}" for x in RANGES[name])
+    items = value if isinstance(value, tuple) else (value,)
+    low, high = RANGES[name]
+    bad = any(not (isinstance(v, int) or math.isfinite(v)) or not low <= v <= high for v in items)
+    if isinstance(value, tuple):
+        if bad or value[0] > value[1]:
+            raise AntplanError(
+                f"config field '{name}': expected [low, high] with {lo} <= low <= high <= {hi},"
+                f" got {list(value)}"
+            )
+    elif bad:
+        raise AntplanError(
+            f"config field '{name}': expected a value in [{lo}, {hi}], got {value!r}"
+        )
 
 
 def _typed(name: str, value, default):

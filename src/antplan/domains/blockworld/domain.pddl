@@ -1,12 +1,14 @@
 ; antplan blockworld: one robot with one gripper moves between places (the locations and its
 ; start) and picks and places blocks; at most one block per location. move costs come from the
 ; environment's roadmap (a metric); pick and place cost 100 each (the paper, Listing 1).
+; The type of places is called spot: "place" is the name of an action, and a name used as both a
+; type and an action is refused by some PDDL tools (e.g. unified-planning's reader).
 (define (domain antplan-blockworld)
   (:requirements :strips :typing :action-costs)
-  (:types place block region - object
-          location - place)
+  (:types spot block region - object
+          location - spot)
   (:predicates
-    (robot-at ?p - place)
+    (robot-at ?p - spot)
     (hand-empty)
     (holding ?b - block)
     (at ?b - block ?l - location)
@@ -14,10 +16,10 @@
     (loc-in-region ?l - location ?r - region)
     (in-region ?b - block ?r - region))
   (:functions
-    (move-cost ?from - place ?to - place) - number
+    (move-cost ?from - spot ?to - spot) - number
     (total-cost) - number)
   (:action move
-    :parameters (?from - place ?to - place)
+    :parameters (?from - spot ?to - spot)
     :precondition (robot-at ?from)
     :effect (and (not (robot-at ?from)) (robot-at ?to)
                  (increase (total-cost) (move-cost ?from ?to))))

@@ -37,6 +37,7 @@ class Blockworld:
         n_features=graph.N_FEATURES,
         state_graph=graph.state_graph,
         state_graphs=graph.state_graphs,
+        single_state_graph=graph.single_state_graph,
     )
 
     def default_config(self) -> WorldConfig:

@@ -54,6 +54,8 @@ def _overlaps(rect, rects, margin: float) -> bool:
 
 
 def _place_rect(rng, w, h, size, taken) -> tuple:
+    if max(w, h) > size - 2 * MARGIN:
+        raise _Retry(f"a region or obstacle of side {max(w, h):g} does not fit in size {size:g}")
     for _ in range(200):
         x0 = rng.uniform(MARGIN, size - MARGIN - w)
         y0 = rng.uniform(MARGIN, size - MARGIN - h)

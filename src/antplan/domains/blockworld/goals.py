@@ -25,6 +25,7 @@ is the protocol's entry point; it calls :func:`manipulated_blocks` and
 
 from __future__ import annotations
 
+import itertools
 import zlib
 from collections.abc import Iterator, Sequence
 
@@ -34,17 +35,20 @@ from antplan.core.types import Action
 from antplan.domains.blockworld.tasks import Task
 from antplan.domains.blockworld.world import Env, State
 
+_REGIONS = "blockworld.location_regions"
+
 
 def manipulated_blocks(env: Env, actions: Sequence[Action]) -> list[int]:
     """Indices of the blocks ``actions`` pick, ordered by their last ``place``."""
     order: list[int] = []
     for action in actions:
-        if action[0].lower() == "place":
+        verb = action[0].lower()
+        if verb == "place":
             b = env.block(action[1])
             if b in order:
                 order.remove(b)
             order.append(b)
-        elif action[0].lower() == "pick":
+        elif verb == "pick":
             b = env.block(action[1])
             if b not in order:
                 order.append(b)
@@ -54,13 +58,22 @@ def manipulated_blocks(env: Env, actions: Sequence[Action]) -> list[int]:
 def _allowed(env: Env, task: Task, moving: Sequence[int], free: Sequence[int]) -> list[list[int]]:
     """For each moving block, the free locations where it may go without breaking the task."""
     target = {env.block(b): env.region(r) for b, r in task.directives}
-    region = env.location_region
-    return [[loc for loc in free if b not in target or region[loc] == target[b]] for b in moving]
+    region = env.memo.get(_REGIONS)
+    if region is None:  # plain ints: indexing the numpy array per location is slow
+        region = env.memo[_REGIONS] = tuple(env.location_region.tolist())
+    return [
+        [loc for loc in free if region[loc] == target[b]] if b in target else list(free)
+        for b in moving
+    ]
 
 
 def _enumerate(allowed: list[list[int]]) -> Iterator[tuple[int, ...]]:
     """Every injective choice of one location per block from its allowed list (lexicographic)."""
     n = len(allowed)
+    if n and all(a == allowed[0] for a in allowed):  # no block constrained: the same order
+        return itertools.permutations(allowed[0], n)
+    if 1 <= n <= 3:  # the usual sizes, as plain nested loops (the same order as the recursion)
+        return _enumerate_small(allowed)
     chosen: list[int] = []
     used: set[int] = set()
 
@@ -77,6 +90,17 @@ def _enumerate(allowed: list[list[int]]) -> Iterator[tuple[int, ...]]:
                 used.discard(loc)
 
     return rec(0)
+
+
+def _enumerate_small(allowed: list[list[int]]) -> Iterator[tuple[int, ...]]:
+    """:func:`_enumerate` for one to three blocks."""
+    if len(allowed) == 1:
+        return ((a,) for a in allowed[0])
+    if len(allowed) == 2:
+        a0, a1 = allowed
+        return ((a, b) for a in a0 for b in a1 if b != a)
+    a0, a1, a2 = allowed
+    return ((a, b, c) for a in a0 for b in a1 if b != a for c in a2 if c != a and c != b)
 
 
 def _sample(
@@ -129,7 +153,7 @@ def alternate_goal_states(
     if not moving:
         return [plan_end_state]
     moving_set = set(moving)
-    held = {state0.blocks[b] for b in range(len(env.blocks)) if b not in moving_set}
+    held = {loc for b, loc in enumerate(state0.blocks) if b not in moving_set}
     free = [loc for loc in range(env.n_locations) if loc not in held]
     allowed = _allowed(env, task, moving, free)
     mine = tuple(plan_end_state.blocks[b] for b in moving)

@@ -178,6 +178,43 @@ def state_graph(env: Env, state: State, robot: bool = False) -> tuple[np.ndarray
     return x, np.array(edges, dtype=np.int64).T.reshape(2, -1)
 
 
+def single_state_graph(
+    env: Env, state: State, robot: bool = False
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """One state as :func:`state_graphs` builds it, without the batch machinery (the Gymnasium
+    env's per-step observation): ``(x (N, F) float32, links (E, 2) int64, n_static)``, the
+    static edges first, then the state's own in :func:`state_graphs`' order, padding dropped."""
+    lay = _layout(env, robot)
+    fl, fb, here = lay.first_location, lay.first_block, state.robot
+    blocks = state.blocks
+    x = lay.x_static.copy()
+    n_static, k = lay.static_edges.shape[1], len(blocks)
+    if state.held < 0 and not robot and k:  # the usual case, in whole-array steps
+        locs = np.array(blocks)
+        x[fb : fb + k, 9:11] = lay.place_xy[locs]
+        links = np.empty((n_static + 2 * k, 2), dtype=np.int64)
+        links[:n_static] = lay.static_edges.T
+        locs += fl
+        nodes = np.arange(fb, fb + k)
+        links[n_static : n_static + k, 0] = links[n_static + k :, 1] = locs
+        links[n_static : n_static + k, 1] = links[n_static + k :, 0] = nodes
+        return x, links, n_static
+    x[fb : fb + len(blocks), 9:11] = lay.place_xy[[loc if loc >= 0 else here for loc in blocks]]
+    dyn = [(fl + loc, fb + b) for b, loc in enumerate(blocks) if loc >= 0]
+    dyn += [(j, i) for i, j in dyn]
+    if robot:
+        rn = lay.robot_node
+        x[rn, 9:11] = lay.place_xy[here]
+        place = 0 if here == env.start_place else fl + here
+        held = [(rn, fb + b) for b, loc in enumerate(blocks) if loc < 0]
+        dyn += [(rn, place), (place, rn), *held, *[(j, i) for i, j in held]]
+    links = np.empty((n_static + len(dyn), 2), dtype=np.int64)
+    links[:n_static] = lay.static_edges.T
+    if dyn:
+        links[n_static:] = dyn
+    return x, links, n_static
+
+
 def _block_robot_arrays(states: Sequence[State]) -> tuple[np.ndarray, np.ndarray]:
     """``(blocks (B, K), robot (B,))`` int64 arrays of a sequence of states (hand-empty or not)."""
     blocks = np.array([s.blocks for s in states], dtype=np.int64)

@@ -20,6 +20,9 @@ from scipy.spatial import cKDTree
 
 from antplan.core.errors import AntplanError
 
+MAX_MOVE_COST = 10**9
+"""Largest move cost (a plan's cost stays far inside int64 and the native planner's 2^40)."""
+
 
 class Unreachable(AntplanError):
     """Some place cannot be reached from another through the free space."""
@@ -102,7 +105,12 @@ def roadmap_distances(
 
 def metric_costs(distances: np.ndarray, scale: float) -> np.ndarray:
     """Scale and round to integers, then close under shortest paths (exact triangle inequality)."""
-    m = np.rint(distances * scale).astype(np.int64)
+    scaled = np.rint(distances * scale)
+    if not np.isfinite(scaled).all() or (scaled > MAX_MOVE_COST).any():
+        raise AntplanError(
+            f"config: move costs above {MAX_MOVE_COST:,} (size x cost_scale too large)"
+        )
+    m = scaled.astype(np.int64)
     m = np.minimum(m, m.T)
     np.fill_diagonal(m, 0)
     for k in range(len(m)):

@@ -2,7 +2,9 @@
 
 Goals are plain conjunctions: ``(in-region X R)`` for a task directive (a fluent that ``place``
 sets and ``pick`` clears, with the static ``loc-in-region``), ``(at X L)`` for an exact goal
-state. Existential goals would become axioms, which ``astar(lmcut())`` rejects.
+state. Existential goals would become axioms, which ``astar(lmcut())`` rejects. The type of
+places (locations and the robot's start) is ``spot``: ``place`` is an action's name, and a name
+used as both is refused by some tools (unified-planning's PDDL reader among them).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ def problem_text(env: Env, state: State, goal: Goal, name: str = "task") -> str:
     locs = places[:-1]
     lines = [f"(define (problem {name})", "  (:domain antplan-blockworld)", "  (:objects"]
     lines.append("    " + " ".join(locs) + " - location")
-    lines.append(f"    {places[-1]} - place")
+    lines.append(f"    {places[-1]} - spot")
     lines.append("    " + " ".join(b.name for b in env.blocks) + " - block")
     lines.append("    " + " ".join(r.name for r in env.regions) + " - region)")
     init = [f"(robot-at {places[state.robot]})"]

@@ -20,6 +20,7 @@ from antplan.core.errors import AntplanError
 from antplan.core.io import Fields
 from antplan.core.types import Action, Atom, Goal, InvalidAction
 from antplan.domains.blockworld.config import RGBA, WorldConfig
+from antplan.domains.blockworld.motion import MAX_MOVE_COST
 from antplan.domains.blockworld.tasks import Task
 
 ENV_SCHEMA, ENV_VERSION = "antplan.blockworld.env", 1
@@ -27,6 +28,15 @@ STATE_SCHEMA, STATE_VERSION = "antplan.blockworld.state", 1
 _STATE_TAG = 0x5747E5
 """Mixed into the seed of :meth:`Env.sample_states` (keeps its stream apart from others)."""
 _GOAL_SPECS, _MAX_GOAL_SPECS = "blockworld.goal_specs", 20_000
+MAX_SEED = 2**63 - 1
+"""Largest environment seed (seeds are int64 in shards and graphs)."""
+MAX_LOCATIONS = 60
+"""Most locations an environment may have (the native planner's location sets are 64-bit)."""
+MAX_COORD = 1e9
+"""Largest magnitude of a coordinate in an environment file."""
+MAX_SAMPLE_STATES = 100_000
+"""Most states :meth:`Env.sample_states` makes at once (each is a Python object and a row of
+task costs: a million would take gigabytes)."""
 START = "start"
 """Name of the robot's start place (never a location: nothing can be put there)."""
 
@@ -229,6 +239,9 @@ class Env:
     def state_goal(self, placement: Mapping[str, str] | State) -> Goal:
         """The exact-goal-state goal: every named block at its given location."""
         if isinstance(placement, State):
+            goal = self._exact_goal(placement)
+            if goal is not None:
+                return goal
             placement = {
                 self.blocks[i].name: self.place_names[loc]
                 for i, loc in enumerate(placement.blocks)
@@ -243,6 +256,25 @@ class Env:
             seen[li] = b
             atoms.append(("at", self.blocks[bi].name, self.place_names[li]))
         return Goal(tuple(atoms))
+
+    def _exact_goal(self, state: State) -> Goal | None:
+        """:meth:`state_goal` of a state whose placed blocks sit at distinct locations, its
+        :class:`GoalSpec` cached as :meth:`goal_spec` would parse it (None: any other state,
+        left to the checks of :meth:`state_goal`). The fast path of A.P.'s exact goals."""
+        n, names, places = self.n_locations, self.blocks, self.place_names
+        at = [
+            (names[b].name, places[loc], b, loc) for b, loc in enumerate(state.blocks) if loc >= 0
+        ]
+        if len({x[3] for x in at}) != len(at) or not all(0 <= x[3] < n for x in at):
+            return None
+        at.sort()  # the order Goal sorts its atoms in (block names are unique)
+        goal = Goal(tuple(("at", name, place) for name, place, _, _ in at))
+        cache = self.memo.setdefault(_GOAL_SPECS, {})
+        if goal not in cache:
+            if len(cache) >= _MAX_GOAL_SPECS:
+                cache.clear()
+            cache[goal] = GoalSpec({}, {b: loc for _, _, b, loc in at}, False, goal.atoms)
+        return goal
 
     def check_goal(self, goal: Goal) -> None:
         """Raise :class:`AntplanError` if ``goal`` can be satisfied by no state."""
@@ -396,6 +428,10 @@ class Env:
         hold the blocks), the last entry picks the robot's block. So state ``i`` depends on
         ``(seed, i)`` only, not on N, the order of the work or the worker.
         """
+        if not 0 <= n <= MAX_SAMPLE_STATES:
+            raise AntplanError(
+                f"states: expected 0 to {MAX_SAMPLE_STATES:,} per environment, got {n:,}"
+            )
         n_loc, n_blocks = self.n_locations, len(self.blocks)
         rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), _STATE_TAG]))
         u = rng.random((n, n_loc + 1))
@@ -424,6 +460,55 @@ class Env:
             cost += c
             if action[0].lower() == "place":
                 out.append(Waypoint(state, cost, i + 1))
+        return out
+
+    def plan_end(self, state: State, plan: Sequence[Action]) -> State:
+        """Where a planner's plan ends from ``state``, without checking preconditions (the
+        Gymnasium env's fast path; :func:`antplan.planning.simulate.simulate` checks them)."""
+        blocks, robot, held = list(state.blocks), state.robot, state.held
+        place, block = self._place_index, self._block_index
+        for action in plan:
+            verb = action[0].lower()
+            if verb == "move":
+                robot = place[action[2].lower()]
+            elif verb == "pick":
+                held = block[action[1].lower()]
+                blocks[held] = -1
+            elif verb == "place":
+                blocks[block[action[1].lower()]], held = place[action[2].lower()], -1
+            else:
+                raise InvalidAction(f"unknown action {tuple(action)}")
+        return State(tuple(blocks), robot, held)
+
+    # -- ground actions -----------------------------------------------------------------------
+    def ground_actions(self) -> tuple[Action, ...]:
+        """Every ``move`` (place to other place), then every ``pick``, then every ``place``
+        (block x location, with the location's region)."""
+        key = "blockworld.ground_actions"
+        if key not in self.memo:
+            names, n = self.place_names, len(self.place_names)
+            moves = [("move", names[a], names[b]) for a in range(n) for b in range(n) if a != b]
+            hands = [
+                (verb, blk.name, loc.name, self.regions[loc.region].name)
+                for verb in ("pick", "place")
+                for blk in self.blocks
+                for loc in self.locations
+            ]
+            self.memo[key] = tuple(moves + hands)
+        return self.memo[key]
+
+    def applicable_actions(self, state: State) -> list[Action]:
+        """The moves from the robot's place, then the one pick or place it can do there."""
+        names, here = self.place_names, state.robot
+        out: list[Action] = [("move", names[here], to) for to in names if to != names[here]]
+        if here == self.start_place:
+            return out
+        loc = self.locations[here]
+        region = self.regions[loc.region].name
+        if state.held == -1 and here in state.blocks:
+            out.append(("pick", self.blocks[state.blocks.index(here)].name, loc.name, region))
+        elif state.held != -1 and here not in state.blocks:
+            out.append(("place", self.blocks[state.held].name, loc.name, region))
         return out
 
     # -- shard columns ------------------------------------------------------------------------
@@ -504,8 +589,11 @@ class Env:
         places = f.get("places", list)
         if places != [loc.name for loc in locations] + [START]:
             raise AntplanError("field 'places': must list the locations in order, then 'start'")
+        seed = f.get("seed", int)
+        if not 0 <= seed <= MAX_SEED:
+            raise AntplanError(f"field 'seed': expected an integer in [0, 2^63), got {seed}")
         env = cls(
-            seed=f.get("seed", int),
+            seed=seed,
             config=config,
             regions=regions,
             locations=locations,
@@ -545,6 +633,8 @@ def _layout_from_json(f: Fields) -> tuple[tuple[Region, ...], tuple[Location, ..
         if rname not in region_names:
             raise AntplanError(f"field 'locations[{i}].region': unknown region '{rname}'")
         locations.append(Location(lf.get("name", str), region_names.index(rname), _xy(lf, "xy")))
+    if len(locations) > MAX_LOCATIONS:
+        raise AntplanError(f"field 'locations': at most {MAX_LOCATIONS}, got {len(locations)}")
     loc_names = [loc.name for loc in locations]
     if len(set(loc_names)) != len(loc_names) or START in loc_names:
         raise AntplanError("field 'locations': names must be unique and not 'start'")
@@ -593,16 +683,21 @@ def _tasks_from_json(env: Env, items: list) -> tuple:
     return tuple(tasks)
 
 
+def _coord(x) -> bool:
+    """A coordinate: a finite number of magnitude at most :data:`MAX_COORD`."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and abs(x) <= MAX_COORD
+
+
 def _xy(f: Fields, key: str) -> tuple[float, float]:
     v = f.get(key, list)
-    if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise AntplanError(f"field '{f._name(key)}': expected [x, y]")
+    if len(v) != 2 or not all(_coord(x) for x in v):
+        raise AntplanError(f"field '{f._name(key)}': expected [x, y], finite, |x|, |y| <= 1e9")
     return (float(v[0]), float(v[1]))
 
 
 def _rect(f: Fields, key: str) -> Rect:
     v = f.get(key, list)
-    ok = len(v) == 4 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    ok = len(v) == 4 and all(_coord(x) for x in v)
     if not ok or not (v[0] < v[2] and v[1] < v[3]):
         raise AntplanError(f"field '{f._name(key)}': expected [x0, y0, x1, y1] with x0<x1, y0<y1")
     return (float(v[0]), float(v[1]), float(v[2]), float(v[3]))
@@ -620,11 +715,16 @@ def _colour(f: Fields, key: str) -> str:
 def _cost_matrix(rows: list, n: int) -> np.ndarray:
     if len(rows) != n or any(not isinstance(r, list) or len(r) != n for r in rows):
         raise AntplanError(f"field 'move_cost': expected a {n} x {n} matrix")
-    if not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for r in rows for x in r):
-        raise AntplanError("field 'move_cost': entries must be non-negative integers")
+    if not all(
+        isinstance(x, int) and not isinstance(x, bool) and 0 <= x <= MAX_MOVE_COST
+        for r in rows
+        for x in r
+    ):
+        raise AntplanError(f"field 'move_cost': entries must be integers in [0, {MAX_MOVE_COST:,}]")
     m = np.array(rows, dtype=np.int64)
     if not (m == m.T).all() or m.diagonal().any():
         raise AntplanError("field 'move_cost': must be symmetric with a zero diagonal")
-    if (m[:, None, :] > m[:, :, None] + m[None, :, :]).any():
-        raise AntplanError("field 'move_cost': violates the triangle inequality")
+    for k in range(n):  # one intermediate place at a time: n^2 memory, not n^3
+        if (m > m[:, k : k + 1] + m[k : k + 1, :]).any():
+            raise AntplanError("field 'move_cost': violates the triangle inequality")
     return m

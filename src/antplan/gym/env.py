@@ -1,0 +1,536 @@
+"""The Gymnasium environment: one episode is one long-lived task sequence of a domain.
+
+An episode is the evaluation's sequence of (env seed, sequence index, experiment seed): the
+world of the env seed, the start state and the tasks of
+:func:`antplan.experiments.evaluate.sequence_setup`, so a policy run through the env pays what
+``antplan evaluate`` charges it on the same seeds. ``mode="decision"`` asks, per task, for an
+index into A.P.'s candidate goal states (G_tau of Alg. 1, the myopic end state first);
+``mode="primitive"`` asks for ground actions, masked to the applicable ones. Reward is minus the
+cost. See docs/gym.md.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from antplan.anticipation.planners import MAX_CANDIDATES
+from antplan.core.domain import Env, State, Task
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action
+from antplan.domains import get_domain
+from antplan.experiments.datagen import SPLITS, parse_range
+from antplan.experiments.evaluate import ExperimentConfig, sequence_setup
+from antplan.gym.encode import (
+    GraphStatic,
+    candidate_arrays,
+    candidate_space,
+    graph_space,
+    state_graph,
+    task_tokens,
+)
+from antplan.planning import get_planner
+from antplan.planning.registry import default_planner_name
+from antplan.planning.simulate import simulate
+
+MODES = ("decision", "primitive")
+PREP, TASK = 1, 0
+"""The ``preparing`` observation: before the first task (preparation) or working on tasks."""
+_WORLD_CACHE = 256
+
+
+def seed_range(seeds: Any) -> tuple[int, int]:
+    """``train``/``test``/``evaluation`` (as in the CLI; evaluation is ``antplan evaluate``'s
+    default 20000:20032), ``"START:STOP"``, a ``range`` or a ``(start, stop)`` pair."""
+    if isinstance(seeds, str) and seeds.strip().lower() in ("eval", "evaluation"):
+        return ExperimentConfig(policies=("myopic",)).envs
+    if isinstance(seeds, str) and seeds.strip().lower() in SPLITS:
+        lo, hi = SPLITS[seeds.strip().lower()]
+        return lo, hi
+    if isinstance(seeds, str):
+        r = parse_range(seeds)
+    elif isinstance(seeds, range) and seeds.step == 1:
+        r = seeds
+    elif isinstance(seeds, (tuple, list)) and len(seeds) == 2:
+        r = parse_range(f"{seeds[0]}:{seeds[1]}")
+    else:
+        raise AntplanError(
+            f"option 'seeds': expected train, test, evaluation, 'START:STOP' or (start, stop), "
+            f"got {seeds!r}"
+        )
+    return r.start, r.stop
+
+
+def _actions(actions) -> tuple[Action, ...]:
+    """A plan as a tuple of tuples (planners may return lists)."""
+    if type(actions) is tuple and (not actions or type(actions[0]) is tuple):
+        return actions  # what the domains' planners return
+    return tuple(tuple(a) for a in actions)
+
+
+@dataclass
+class _World:
+    """One generated world and what the env derives from it once."""
+
+    env: Env
+    actions: tuple[Action, ...] = ()
+    index: dict[Action, int] = field(default_factory=dict)
+    graph: GraphStatic | None = None
+    tokens: dict[Task, np.ndarray] = field(default_factory=dict)
+    goals: dict[Task, Any] = field(default_factory=dict)
+    names: dict[Task, str] = field(default_factory=dict)
+
+
+class AntplanEnv(gymnasium.Env):
+    """Long-lived task sequences of a registered domain (``gymnasium.make("antplan/<Domain>-v0")``).
+
+    Options: ``domain``; ``mode`` (``decision`` or ``primitive``); ``world`` (world config
+    JSON, default the domain's); ``seeds`` (``train``, ``test``, ``evaluation``, ``START:STOP``);
+    ``length`` (tasks per episode); ``experiment_seed`` (``antplan evaluate --seed``);
+    ``prepare`` (allow preparation steps before the first task, at most ``max_prep_steps``);
+    ``max_candidates`` (the decision ``Discrete`` size: G_tau truncated to its first entries);
+    ``candidate_costs`` (add the optimal cost of reaching each candidate to the observation);
+    ``max_actions`` (the primitive ``Discrete`` size); ``max_task_steps`` (truncate an episode
+    after this many steps on one task); ``backend`` (exact planner, default the domain's);
+    ``robot_node`` (the graph's robot node, as the GNN's option); ``max_goal_atoms`` and
+    ``max_arity`` (the task encoding's shape); ``max_state_width`` (the candidates' row width);
+    ``validate`` (replay every plan the env executes through the simulator, checking each
+    action; by default a plan's end state comes from the domain's ``plan_end`` when it has one).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        domain: str = "blockworld",
+        mode: str = "decision",
+        world: dict | None = None,
+        seeds: Any = "train",
+        length: int = 10,
+        experiment_seed: int = 0,
+        prepare: bool = False,
+        max_prep_steps: int = 10,
+        max_candidates: int = 64,
+        candidate_costs: bool = False,
+        max_actions: int = 512,
+        max_task_steps: int = 100,
+        backend: str | None = None,
+        robot_node: bool = False,
+        max_goal_atoms: int = 4,
+        max_arity: int = 2,
+        max_state_width: int = 16,
+        render_mode: str | None = None,
+        validate: bool = False,
+    ):
+        if mode not in MODES:
+            raise AntplanError(f"option 'mode': expected one of {', '.join(MODES)}, got {mode!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise AntplanError(f"option 'render_mode': expected rgb_array, got {render_mode!r}")
+        for name, value in (
+            ("max_prep_steps", max_prep_steps),
+            ("max_candidates", max_candidates),
+            ("max_actions", max_actions),
+            ("max_task_steps", max_task_steps),
+            ("max_goal_atoms", max_goal_atoms),
+            ("max_arity", max_arity),
+            ("max_state_width", max_state_width),
+        ):
+            if not isinstance(value, int) or value < 1:
+                raise AntplanError(f"option '{name}': expected a positive integer, got {value!r}")
+        self.domain = get_domain(domain)
+        self.mode, self.render_mode = mode, render_mode
+        self.prepare, self.max_prep_steps = bool(prepare), max_prep_steps
+        self.max_candidates, self.candidate_costs = max_candidates, bool(candidate_costs)
+        self.max_actions, self.max_task_steps = max_actions, max_task_steps
+        self.robot_node = bool(robot_node)
+        self.validate = bool(validate)
+        self.max_state_width = max_state_width
+        self.task_shape = (max_goal_atoms, 1 + max_arity)
+        backend = backend or default_planner_name(domain)
+        self.config = ExperimentConfig(
+            envs=seed_range(seeds),
+            sequences=1,
+            length=length,
+            policies=("myopic",),
+            seed=experiment_seed,
+            world=world,
+            domain=domain,
+            backend=backend,
+        )
+        self.planner = get_planner(backend, domain=domain)
+        self._worlds: OrderedDict[int, _World] = OrderedDict()
+        probe = self._world(self.config.envs[0]).env
+        self.columns = probe.state_columns()
+        self.action_space = spaces.Discrete(self._n_actions())
+        self.observation_space = self._observation_space()
+        self.state: State | None = None
+
+    # -- spaces -------------------------------------------------------------------------------
+    def _n_actions(self) -> int:
+        if self.mode == "decision":
+            return self.max_candidates
+        return self.max_actions + (1 if self.prepare else 0)
+
+    def _observation_space(self) -> spaces.Dict:
+        n = int(self.action_space.n)
+        items: dict[str, spaces.Space] = {
+            "graph": graph_space(self.domain.graph.n_features),
+            "task": spaces.Box(0, 4095, shape=self.task_shape, dtype=np.int64),
+            "action_mask": spaces.MultiBinary(n),
+            "remaining": spaces.Discrete(self.config.length + 1),
+            "preparing": spaces.Discrete(2),
+        }
+        if self.mode == "decision":
+            items["candidates"] = candidate_space(self.columns, n, self.max_state_width)
+            if self.candidate_costs:
+                items["candidate_costs"] = spaces.Box(0, np.inf, shape=(n,), dtype=np.float32)
+        return spaces.Dict(items)
+
+    @property
+    def stop_action(self) -> int | None:
+        """The primitive action that ends preparation (only with ``prepare=True``)."""
+        return self.max_actions if self.mode == "primitive" and self.prepare else None
+
+    # -- worlds -------------------------------------------------------------------------------
+    def _world(self, env_seed: int) -> _World:
+        """The world of ``env_seed`` (generated once; the most recent ones are kept)."""
+        w = self._worlds.get(env_seed)
+        if w is not None:
+            self._worlds.move_to_end(env_seed)
+            return w
+        w = _World(self.config.generate(env_seed))
+        if self.mode == "primitive":
+            w.actions = tuple(tuple(a) for a in w.env.ground_actions())
+            if len(w.actions) > self.max_actions:
+                raise AntplanError(
+                    f"environment {env_seed}: {len(w.actions)} ground actions, more than "
+                    f"option 'max_actions' ({self.max_actions})"
+                )
+            w.index = {a: i for i, a in enumerate(w.actions)}
+        for task, _ in w.env.tasks:
+            atoms = task.goal().atoms
+            if len(atoms) > self.task_shape[0] or max(map(len, atoms)) > self.task_shape[1]:
+                raise AntplanError(
+                    f"environment {env_seed}: task '{task}' does not fit options "
+                    f"'max_goal_atoms' and 'max_arity' {self.task_shape[0], self.task_shape[1] - 1}"
+                )
+            w.tokens[task] = task_tokens(task, *self.task_shape[:1], self.task_shape[1] - 1)
+            w.goals[task], w.names[task] = task.goal(), str(task)
+        self._worlds[env_seed] = w
+        if len(self._worlds) > _WORLD_CACHE:
+            self._worlds.popitem(last=False)
+        return w
+
+    @property
+    def world(self) -> Env:
+        """The current episode's world (the domain's env)."""
+        return self._w.env
+
+    @property
+    def task(self) -> Task | None:
+        """The task being worked on (None while preparing or after the last task)."""
+        if self._phase == PREP or self._t >= len(self._tasks):
+            return None
+        return self._tasks[self._t]
+
+    @property
+    def task_index(self) -> int:
+        """Position of the current task in the sequence (``length`` when done)."""
+        return self._t
+
+    @property
+    def myopic_plan(self) -> tuple[Action, ...]:
+        """The optimal plan of the current task from where it started (its myopic plan)."""
+        return self._myopic[1]
+
+    def action_index(self, action: Action) -> int:
+        """Primitive mode: the index of a ground action."""
+        try:
+            return self._w.index[tuple(action)]
+        except KeyError:
+            raise AntplanError(f"action {tuple(action)}: not a ground action") from None
+
+    @property
+    def candidates(self) -> list[State]:
+        """Decision mode: the current choices (G_tau truncated, or preparation's options)."""
+        return [c[0] for c in self._options] if self._phase == PREP else self._cands
+
+    # -- reset --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """A new sequence. ``options``: ``env_seed`` (default drawn from the seed range) and
+        ``sequence`` (default drawn from [0, 2^31)): the evaluation's sequence of that index."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        lo, hi = self.config.envs
+        env_seed = options.pop("env_seed", None)
+        sequence = options.pop("sequence", None)
+        if options:
+            raise AntplanError(f"reset: unknown options {sorted(options)} (env_seed, sequence)")
+        if env_seed is None:
+            env_seed = int(self.np_random.integers(lo, hi))
+        if sequence is None:
+            sequence = int(self.np_random.integers(0, 2**31))
+        if not isinstance(env_seed, (int, np.integer)) or not lo <= env_seed < hi:
+            raise AntplanError(f"reset option 'env_seed': expected {lo} <= seed < {hi}")
+        if not isinstance(sequence, (int, np.integer)) or sequence < 0:
+            raise AntplanError("reset option 'sequence': expected a non-negative integer")
+        self._w = self._world(int(env_seed))
+        self.env_seed, self.sequence = int(env_seed), int(sequence)
+        self.state, self._tasks = sequence_setup(self.config, self._w.env, self.sequence)
+        self._t, self._steps, self._prep_steps = 0, 0, 0
+        self.episode_cost, self.prep_cost = 0, 0
+        self._last_actions: tuple[Action, ...] = ()
+        self._phase = PREP if self.prepare else TASK
+        completed = self._begin_prep() if self.prepare else self._begin_task()
+        self._step_start = self.state
+        info = {"cost": 0, "completed": completed, **self._acted()}
+        return self._obs(), self._info(info)
+
+    # -- phases -------------------------------------------------------------------------------
+    def _begin_prep(self) -> list[dict]:
+        """Preparation's options from the current state (decision mode): stay (index 0), or
+        stop at a waypoint of a task's optimal plan (the moves of Eq. 4's hill-climbing)."""
+        if self.mode == "primitive":
+            self._refresh_mask()
+            return []
+        world, seen = self._w.env, {self.state}
+        self._options = [(self.state, 0, ())]
+        for task, _ in world.tasks:
+            result = self.planner.solve(world, self.state, self._w.goals[task])
+            actions = tuple(tuple(a) for a in result.actions)
+            for wp in world.waypoints(self.state, actions):
+                if wp.state not in seen and len(self._options) < self.max_candidates:
+                    seen.add(wp.state)
+                    self._options.append((wp.state, wp.cost, actions[: wp.n_actions]))
+        self._refresh_mask()
+        return []
+
+    def _end_prep(self) -> list[dict]:
+        self._phase, self._steps = TASK, 0
+        return self._begin_task()
+
+    def _begin_task(self) -> list[dict]:
+        """Plan the current task myopically (and its candidates); tasks already satisfied are
+        completed at cost 0 in primitive mode. Returns those completions."""
+        completed: list[dict] = []
+        world = self._w.env
+        while self._t < len(self._tasks):
+            task = self._tasks[self._t]
+            result = self.planner.solve(world, self.state, self._w.goals[task])
+            if not result.solved:
+                raise AntplanError(f"environment {self.env_seed}: task '{task}' is unsolvable")
+            actions = _actions(result.actions)
+            self._myopic = (int(result.cost), actions)
+            self._task_cost, self._steps = 0, 0
+            if self.mode == "primitive":
+                if not world.satisfies(self.state, self._w.goals[task]):
+                    break
+                completed.append(self._complete(0))
+                continue
+            end = self._plan_end(self.state, actions)
+            self._myopic_end = end
+            cands = world.alternate_goal_states(self.state, task, actions, end, MAX_CANDIDATES)
+            self.candidates_total = len(cands)
+            self._cands = cands[: self.max_candidates]
+            self._costs = None
+            break
+        self._refresh_mask()
+        return completed
+
+    def _complete(self, cost: int) -> dict:
+        """Record the current task as done at ``cost``; move to the next."""
+        done = {
+            "index": self._t,
+            "task": self._w.names[self._tasks[self._t]],
+            "cost": cost,
+            "myopic_cost": self._myopic[0],
+        }
+        self._t += 1
+        return done
+
+    # -- step ---------------------------------------------------------------------------------
+    def step(self, action):
+        if self.state is None:
+            raise AntplanError("step before reset")
+        if self._t >= len(self._tasks):
+            raise AntplanError("step after the episode ended (call reset)")
+        a = int(action)
+        self._steps += 1
+        acted = self._acted()
+        self._step_start, self._last_actions = self.state, ()
+        if not (0 <= a < len(self._mask) and self._mask[a]):
+            info = self._info({"cost": 0, "invalid_action": True, "completed": [], **acted})
+            truncated = self._steps >= self.max_task_steps
+            return self._obs(), 0.0, False, truncated, info
+        if self.mode == "decision":
+            cost, info = self._step_decision(a)
+        else:
+            cost, info = self._step_primitive(a)
+        self.episode_cost += cost
+        terminated = self._t >= len(self._tasks)
+        truncated = not terminated and self._steps >= self.max_task_steps
+        return self._obs(), -float(cost), terminated, truncated, self._info({**acted, **info})
+
+    def _acted(self) -> dict[str, Any]:
+        """What a step works on: the task (index, text) and its myopic cost (preparation: none)."""
+        task = self.task
+        if task is None:
+            return {"task_index": -1, "task": "", "myopic_cost": 0}
+        return {"task_index": self._t, "task": self._w.names[task], "myopic_cost": self._myopic[0]}
+
+    def _step_decision(self, a: int) -> tuple[int, dict]:
+        if self._phase == PREP:
+            state, cost, actions = self._options[a]
+            self._prep_steps += 1
+            self.state, self._last_actions = state, actions
+            self.prep_cost += cost
+            done = a == 0 or self._prep_steps >= self.max_prep_steps
+            completed = self._end_prep() if done else self._begin_prep()
+            return cost, {"cost": cost, "prep_cost": cost, "completed": completed}
+        if a == 0:
+            (cost, actions), end = self._myopic, self._myopic_end
+        else:
+            cost, actions, end = self._plan_to(self._cands[a])
+        self.state, self._last_actions = end, actions
+        n, total = len(self._cands), self.candidates_total
+        info = {"cost": cost, "chosen": a, "candidates": n, "candidates_total": total}
+        info["completed"] = [self._complete(cost)]
+        info["completed"] += self._begin_task()
+        return cost, info
+
+    def _plan_to(self, candidate: State) -> tuple[int, tuple[Action, ...], State]:
+        """An optimal plan to ``candidate`` exactly, as A.P. executes it, and where it ends."""
+        world = self._w.env
+        result = self.planner.solve(world, self.state, world.state_goal(candidate))
+        if not result.solved:
+            raise AntplanError(f"environment {self.env_seed}: a candidate state is unsolvable")
+        actions = _actions(result.actions)
+        return int(result.cost), actions, self._plan_end(self.state, actions)
+
+    def _plan_end(self, state: State, actions: tuple[Action, ...]) -> State:
+        """Where a planner's plan ends: replayed and checked with ``validate``, else the
+        domain's unchecked ``plan_end`` when it has one."""
+        world = self._w.env
+        fast = None if self.validate else getattr(world, "plan_end", None)
+        return simulate(world, state, actions).end if fast is None else fast(state, actions)
+
+    def _step_primitive(self, a: int) -> tuple[int, dict]:
+        world = self._w.env
+        if a == self.stop_action:
+            return 0, {"cost": 0, "prep_cost": 0, "completed": self._end_prep()}
+        action = self._w.actions[a]
+        self.state, cost = world.apply(self.state, action)
+        self._last_actions = (action,)
+        info: dict[str, Any] = {"cost": cost, "action": action, "completed": []}
+        if self._phase == PREP:
+            self._prep_steps += 1
+            self.prep_cost += cost
+            info["prep_cost"] = cost
+            if self._prep_steps >= self.max_prep_steps:
+                info["completed"] = self._end_prep()
+            else:
+                self._refresh_mask()
+            return cost, info
+        self._task_cost += cost
+        if world.satisfies(self.state, self._w.goals[self._tasks[self._t]]):
+            info["completed"] = [self._complete(self._task_cost)] + self._begin_task()
+        else:
+            self._refresh_mask()
+        return cost, info
+
+    # -- observations -------------------------------------------------------------------------
+    def _refresh_mask(self) -> None:
+        mask = np.zeros(self.action_space.n, dtype=np.int8)
+        if self._t >= len(self._tasks):
+            pass
+        elif self.mode == "decision":
+            mask[: len(self.candidates)] = 1
+        else:
+            index = self._w.index
+            mask[[index[tuple(x)] for x in self._w.env.applicable_actions(self.state)]] = 1
+            if self._phase == PREP:
+                mask[self.stop_action] = 1
+        self._mask = mask
+
+    def action_mask(self) -> np.ndarray:
+        """The valid actions now (int8, 1 = valid); also ``obs["action_mask"]``."""
+        return self._mask.copy()
+
+    def _obs(self) -> dict[str, Any]:
+        graph, self._w.graph = state_graph(
+            self.domain.graph, self._w.env, self.state, self.robot_node, self._w.graph
+        )
+        task = self.task
+        obs = {
+            "graph": graph,
+            "task": self._w.tokens[task].copy()
+            if task is not None
+            else np.zeros(self.task_shape, int),
+            "action_mask": self._mask.copy(),
+            "remaining": len(self._tasks) - self._t,
+            "preparing": self._phase,
+        }
+        if self.mode == "decision":
+            n, width = int(self.action_space.n), self.max_state_width
+            cands = self.candidates if self._t < len(self._tasks) else []
+            obs["candidates"] = candidate_arrays(self._w.env, self.columns, cands, n, width)
+            if self.candidate_costs:
+                obs["candidate_costs"] = self._candidate_costs()
+        return obs
+
+    def _candidate_costs(self) -> np.ndarray:
+        """The optimal cost of reaching each candidate (preparation: of each waypoint)."""
+        out = np.zeros(self.action_space.n, dtype=np.float32)
+        if self._t >= len(self._tasks):
+            return out
+        if self._phase == PREP:
+            out[: len(self._options)] = [c[1] for c in self._options]
+            return out
+        if self._costs is None:
+            from antplan.anticipation.planners import exact_goal_costs
+
+            world = self._w.env
+            goals = [world.state_goal(c) for c in self._cands[1:]]
+            rest = exact_goal_costs(world, self.state, goals, self.planner) if goals else []
+            self._costs = np.concatenate([[self._myopic[0]], rest]).astype(np.float32)
+        out[: len(self._costs)] = self._costs
+        return out
+
+    def _info(self, info: dict) -> dict:
+        """``info`` plus the episode's totals and what comes next."""
+        task = self.task
+        info.update(
+            env_seed=self.env_seed,
+            sequence=self.sequence,
+            next_task=self._w.names[task] if task is not None else "",
+            next_myopic_cost=self._myopic[0] if task is not None else 0,
+            episode_cost=self.episode_cost,
+            episode_prep_cost=self.prep_cost,
+            preparing=self._phase == PREP,
+        )
+        return info
+
+    # -- render -------------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: the current state and the last step's actions, (H, W, 3) uint8."""
+        if self.render_mode != "rgb_array" or self.state is None:
+            return None
+        import matplotlib.image
+
+        fd, path = tempfile.mkstemp(suffix=".png", prefix="antplan-gym-")
+        os.close(fd)
+        try:
+            title = f"environment {self.env_seed}: {self.task or 'done'}"
+            world, start = self._w.env, self._step_start
+            self.domain.render_png(path, world, start, self._last_actions, title)
+            image = matplotlib.image.imread(path)
+        finally:
+            os.unlink(path)
+        return (np.asarray(image)[..., :3] * 255).round().astype(np.uint8)
