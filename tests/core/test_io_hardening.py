@@ -122,3 +122,15 @@ def test_messages_are_cut_at_word_boundaries():
     assert first_line(ValueError("a\nb")) == "a"
     assert shorten("x" * 300, 50) == "x" * 47 + " ..."  # one long word: cut, but marked
     assert plural(1, "environment") == "1 environment" and plural(2, "worker") == "2 workers"
+
+
+def test_a_fifo_as_input_is_refused_without_blocking(tmp_path):
+    import os
+
+    from antplan.core.errors import AntplanError
+    from antplan.core.io import read_json
+
+    fifo = tmp_path / "in.json"
+    os.mkfifo(fifo)
+    with pytest.raises(AntplanError, match="not a regular file"):
+        read_json(fifo)

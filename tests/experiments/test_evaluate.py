@@ -150,3 +150,28 @@ def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
     a, b = ev.load_rows(folder), ev.load_rows(tmp_path)
     for col in ("env", "sequence", "index", "planner", "task", "cost", "prep_cost", "candidates"):
         assert list(a[col]) == list(b[col]), col
+
+
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"envs": "x"}, "field 'config.envs': expected list"),
+        ({"envs": ["a", 2]}, "field 'config.envs': expected [START, STOP] integers"),
+        ({"envs": [1, 2], "sequences": "a"}, "field 'config.sequences': expected int"),
+        ({"envs": [1, 2], "planners": [1]}, "field 'config.planners': expected a list"),
+        ({"envs": [1, 2], "seed": True}, "field 'config.seed': expected int"),
+    ],
+)
+def test_hand_edited_results_config_is_one_line(tmp_path, capsys, config, message):
+    import json
+
+    from antplan.cli import main
+
+    folder = tmp_path / "results"
+    (folder / "shards").mkdir(parents=True)
+    doc = {"schema": ev.CONFIG_SCHEMA, "version": 1, "config": config}
+    (folder / "config.json").write_text(json.dumps(doc))
+    assert main(["report", str(folder), "-o", str(tmp_path / "rep")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("antplan: error:") and message in err[0]
+    assert not (tmp_path / "rep").exists()

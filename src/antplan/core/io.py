@@ -189,6 +189,9 @@ def read_json(path: str | os.PathLike) -> Any:
     """Read a JSON file (see :func:`parse_json_text`); a missing, unreadable or malformed
     file raises :class:`AntplanError`."""
     path = Path(path)
+    if path.exists() and not path.is_file() and not path.is_dir():
+        # a FIFO or device would block or never end; a folder gets the OSError below
+        raise AntplanError(f"{path}: not a regular file; expected a JSON file")
     try:
         with open(path, "rb") as f:
             data = f.read(MAX_JSON_BYTES + 1)

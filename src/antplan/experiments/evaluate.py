@@ -35,8 +35,8 @@ from antplan.anticipation.cost import draw_tasks
 from antplan.anticipation.labels import verify_shard, write_certified
 from antplan.anticipation.planners import LEARNED, MAX_CANDIDATES, ORACLES, POLICY_NAMES
 from antplan.core.domain import Env, State, Task
-from antplan.core.errors import AntplanError, first_line
-from antplan.core.io import SHARDS, read_json, shard_path, write_json_atomic
+from antplan.core.errors import AntplanError, first_line, plural
+from antplan.core.io import SHARDS, Fields, read_json, shard_path, write_json_atomic
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 from antplan.experiments.execution import (
     ConfigError,
@@ -69,6 +69,23 @@ COLUMNS = (
 _TAG = 0xE7A1
 _JSON_KEYS = {"policies": "planners"}
 """Fields whose JSON key is older than their name (config.json and fingerprints keep it)."""
+_NONE = type(None)
+#: JSON kind of every ExperimentConfig field, checked when a config.json is read back.
+_JSON_KINDS: dict[str, type | tuple[type, ...]] = {
+    "envs": list,
+    "sequences": int,
+    "length": int,
+    "policies": list,
+    "model": (str, _NONE),
+    "model_sha256": (str, _NONE),
+    "seed": int,
+    "oracle_envs": (int, _NONE),
+    "prep_iterations": int,
+    "max_candidates": int,
+    "backend": str,
+    "world": (dict, _NONE),
+    "domain": str,
+}
 
 
 @dataclass(frozen=True)
@@ -161,6 +178,17 @@ class ExperimentConfig:
         unknown = sorted(set(data) - set(names))
         if unknown:
             raise AntplanError(f"{CONFIG}: field 'config' has unknown fields {unknown}")
+        f = Fields(data, "config")
+        for key in data:
+            f.get(key, _JSON_KINDS[names[key]])
+        for key in ("envs", "planners"):
+            items = data.get(key, [])
+            want = int if key == "envs" else str
+            if not all(isinstance(x, want) and not isinstance(x, bool) for x in items) or (
+                key == "envs" and len(items) != 2
+            ):
+                what = "[START, STOP] integers" if key == "envs" else "a list of policy names"
+                raise AntplanError(f"field 'config.{key}': expected {what}")
         return cls(**{names[k]: v for k, v in data.items()})
 
     def fingerprint(self) -> str:
@@ -406,8 +434,10 @@ def load_config(folder: str | Path) -> ExperimentConfig:
         raise AntplanError(f"{path}: not an antplan evaluation config (schema {CONFIG_SCHEMA})")
     try:
         return ExperimentConfig.from_json(doc["config"])
-    except (KeyError, TypeError) as exc:
-        raise AntplanError(f"{path}: bad field 'config' ({exc})") from None
+    except KeyError:
+        raise AntplanError(f"{path}: field 'config' is missing") from None
+    except AntplanError as exc:
+        raise AntplanError(f"{path}: {exc}") from None
 
 
 def _check_config(folder: Path, cfg: ExperimentConfig) -> None:
@@ -533,7 +563,7 @@ class EvaluationSummary:
     def __str__(self) -> str:
         per = ", ".join(f"{k} {v:.1f} s" for k, v in self.planner_seconds.items())
         return (
-            f"{self.environments} environments, {self.rows:,} task executions in "
+            f"{plural(self.environments, 'environment')}, {self.rows:,} task executions in "
             f"{self.wall:.1f} s (worker time per planner: {per or 'none'}); "
             f"results in {self.folder}"
         )
