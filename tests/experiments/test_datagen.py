@@ -174,6 +174,57 @@ def test_deterministic_across_runs_and_worker_counts_and_resume(tmp_path, capsys
     assert files(a) == reference
 
 
+def test_sequence_states_are_labelled_deterministic_across_workers_and_resume(tmp_path, capsys):
+    from antplan.anticipation.states import sequence_states
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert datagen(a, "0:3", 12, "--state-source", "sequences") == 0
+    assert datagen(b, "0:3", 12, "--state-source", "sequences", "--workers", "2") == 0
+    assert files(a) == files(b)
+    config = json.loads((a / "manifest.json").read_text())["config"]
+    assert config["state_source"] == "sequences" and config["state_source_backend"] == FAST
+    for d in labels.load_dataset(a):
+        assert d.states == sequence_states(d.env, 12, get_planner(FAST))
+        assert d.v_ap.shape == (12,) and len(set(d.states)) == 12
+    reference = files(a)
+    (a / "shards" / "env-000001.parquet").unlink()
+    (a / "manifest.json").unlink()
+    capsys.readouterr()
+    assert datagen(a, "0:3", 12, "--state-source", "sequences") == 0
+    assert "2 shards already done, 1 to make" in capsys.readouterr().err
+    assert files(a) == reference
+    # mixed: the first half of the random states, then the first sequence states
+    m = tmp_path / "m"
+    assert datagen(m, "0:1", 5, "--state-source", "mixed") == 0
+    (d,) = labels.load_dataset(m)
+    assert d.states == d.env.sample_states(3) + sequence_states(d.env, 2, get_planner(FAST))
+
+
+def test_resume_with_another_state_source_is_refused_naming_it(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert datagen(out, "0:2", 4, "--state-source", "sequences") == 0
+    before = files(out)
+    capsys.readouterr()
+    for other, got in (("random", "None"), ("mixed", "'mixed'")):
+        assert datagen(out, "0:2", 4, "--state-source", other) == 2
+        line = one_line_error(capsys)
+        assert f"state_source is 'sequences', this run needs {got}" in line, line
+        assert files(out) == before
+    with pytest.raises(SystemExit) as exit_:
+        main(["datagen", "--envs", "0:2", "-o", str(out), "--state-source", "x"])
+    assert exit_.value.code == 2 and "--state-source" in one_line_error(capsys)
+
+
+def test_random_state_source_leaves_meta_and_manifest_as_they_were():
+    cfg = dg.DatagenConfig(range(0, 2), 3, "fd")
+    assert cfg.state_source == "random"
+    assert sorted(cfg.shard_meta()) == ["antplan", "robot", "states", "world"]
+    seq = dg.DatagenConfig(range(0, 2), 3, "fd", state_source="sequences").shard_meta()
+    assert {k: v for k, v in seq.items() if not k.startswith("state_source")} == cfg.shard_meta()
+    with pytest.raises(AntplanError, match="state_source 'x': expected one of random"):
+        dg.DatagenConfig(range(0, 2), 3, "fd", state_source="x")
+
+
 def _live_group_members(pgid: int) -> list[int]:
     """Processes of process group ``pgid`` that are still running (zombies excluded)."""
     out = []
@@ -188,13 +239,15 @@ def _live_group_members(pgid: int) -> list[int]:
 
 
 @pytest.mark.fault
-def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
+@pytest.mark.parametrize("source", ["random", "sequences"])
+def test_kill_9_midway_then_resume_is_byte_identical(tmp_path, source):
     """A real SIGKILL of the running command; pool workers notice and exit; the re-run gives
     the same bytes as a clean run."""
     envs, states = "0:12", (50 if FAST == "native" else 10)
     clean, killed = tmp_path / "clean", tmp_path / "killed"
     cmd = [sys.executable, "-m", "antplan.cli", "datagen", "--envs", envs, "--states",
-           str(states), "--backend", FAST, "--workers", "2", "-o"]  # fmt: skip
+           str(states), "--backend", FAST, "--workers", "2", "--state-source", source,
+           "-o"]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [*cmd, str(killed)],
@@ -224,7 +277,7 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     assert not (killed / "manifest.json").exists() and 2 <= done < 12, done
     subprocess.run([*cmd, str(killed)], check=True, capture_output=True, env=env)
-    assert datagen(clean, envs, states) == 0  # in this process, one worker
+    assert datagen(clean, envs, states, "--state-source", source) == 0  # here, one worker
     assert files(killed) == files(clean)
     assert len(files(clean)) == 25  # 12 shards, their 12 checksum records, the manifest
 

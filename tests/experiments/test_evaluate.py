@@ -175,3 +175,120 @@ def test_hand_edited_results_config_is_one_line(tmp_path, capsys, config, messag
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("antplan: error:") and message in err[0]
     assert not (tmp_path / "rep").exists()
+
+
+# -- the model's world config against the evaluation's ---------------------------------------
+def _checkpoint(path, world):
+    """An untrained (but finite) model saved as if trained under ``world`` (None: not recorded)."""
+    import torch
+
+    from antplan.domains import get_domain
+    from antplan.learning.checkpoint import save_checkpoint
+    from antplan.learning.model import AntModel, ModelConfig
+
+    torch.manual_seed(0)
+    n = get_domain("blockworld").graph.n_features
+    model = AntModel(ModelConfig(in_features=n, hidden=4, layers=3))
+    save_checkpoint(
+        path, model, domain="blockworld", target_scale=1.0, robot=False, train={}, world=world
+    )
+    return str(path)
+
+
+def _ap_config(model, world):
+    return ev.ExperimentConfig(
+        envs=(20000, 20001),
+        sequences=1,
+        length=2,
+        policies=("myopic", "ap"),
+        model=model,
+        world=world,
+        backend="native",
+    )
+
+
+def test_a_model_of_another_world_is_refused_naming_the_field(tmp_path):
+    from antplan.domains.blockworld import WorldConfig
+
+    default = WorldConfig().to_json()
+    model = _checkpoint(tmp_path / "m.pt", default)
+    ev.check_model_world(_ap_config(model, None))  # the default world: the same
+    ev.check_model_world(_ap_config(model, WorldConfig(colour_match=0.5).to_json()))
+    other = {**default, "colour_match": 1.0, "tasks": [5, 6]}
+    with pytest.raises(ev.WorldMismatch) as exc:
+        run_evaluation(_ap_config(model, other), tmp_path / "out", workers=1)
+    message = str(exc.value)
+    assert "\n" not in message and "field 'colour_match': model 0.5, evaluation 1.0" in message
+    assert "1 more field" in message and "force_world=True" in message
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+@requires_native
+def test_forced_or_unrecorded_worlds_run_with_a_warning(tmp_path, caplog):
+    import logging
+
+    from antplan.domains.blockworld import WorldConfig
+
+    other = WorldConfig(colour_match=1.0).to_json()
+    forced = _checkpoint(tmp_path / "forced.pt", WorldConfig().to_json())
+    old = _checkpoint(tmp_path / "old.pt", None)
+    with caplog.at_level(logging.WARNING, logger="antplan.experiments.evaluate"):
+        run_evaluation(_ap_config(forced, other), tmp_path / "a", workers=1, force_world=True)
+        run_evaluation(_ap_config(old, other), tmp_path / "b", workers=1)
+    text = caplog.text
+    assert "evaluating anyway, as forced" in text and "records no world config" in text
+    assert len(ev.load_rows(tmp_path / "a")["cost"]) == len(ev.load_rows(tmp_path / "b")["cost"])
+
+
+def test_cli_world_mismatch_is_one_line_naming_force(tmp_path, capsys):
+    import json
+
+    from antplan.cli import main
+    from antplan.domains.blockworld import WorldConfig
+
+    model = _checkpoint(tmp_path / "m.pt", WorldConfig().to_json())
+    (tmp_path / "w.json").write_text(json.dumps({"colour_match": 1.0}))
+    argv = ["evaluate", "--model", model, "--config", str(tmp_path / "w.json")]
+    argv += ["--envs", "20000:20001", "--policies", "myopic,ap", "-o", str(tmp_path / "r")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("antplan: error: ") and "--force" in err[0]
+    assert "colour_match" in err[0] and not (tmp_path / "r").exists()
+
+
+@requires_native
+@pytest.mark.reproduce
+def test_reproduce_config_reaches_every_stage_and_retraining_is_byte_identical(tmp_path, capsys):
+    import json
+
+    from antplan.cli import main
+    from antplan.learning.checkpoint import load_checkpoint
+
+    (tmp_path / "w.json").write_text(json.dumps({"colour_match": 1.0}))
+    out = tmp_path / "run"
+    argv = ["reproduce", "--scale", "smoke", "--config", str(tmp_path / "w.json"), "-o", str(out)]
+    assert main(argv) == 0
+    recorded = [
+        json.loads((out / "scale.json").read_text())["world"],
+        json.loads((out / "data" / "train" / "manifest.json").read_text())["config"]["world"],
+        json.loads((out / "data" / "test" / "manifest.json").read_text())["config"]["world"],
+        load_checkpoint(out / "model.pt").world,
+        json.loads((out / "results" / "config.json").read_text())["config"]["world"],
+    ]
+    assert (
+        all(w["colour_match"] == 1.0 for w in recorded)
+        and len({json.dumps(w) for w in recorded}) == 1
+    )
+    first = (out / "model.pt").read_bytes()
+    (out / "model.pt").unlink()  # retrained identically, so the results folder accepts it
+    assert main(argv) == 0
+    assert (out / "model.pt").read_bytes() == first
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"colour_match": 2}))
+    capsys.readouterr()
+    assert (
+        main(["reproduce", "--scale", "smoke", "--config", str(bad), "-o", str(tmp_path / "x")])
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "colour_match" in err[0] and not (tmp_path / "x").exists()

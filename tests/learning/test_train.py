@@ -152,3 +152,44 @@ def test_library_messages_go_to_log_or_logging(tiny_data, tmp_path, capsys, capl
     messages = [r.getMessage() for r in caplog.records if r.name == "antplan.learning.train"]
     assert messages[0].startswith("train: 180 graphs") and messages[-1].startswith("quality: ")
     assert seen == [("epoch 1/2", 23), ("epoch 2/2", 23)]  # 180 graphs in batches of 8
+
+
+def test_the_best_validation_epoch_is_kept_and_recorded(tiny_data, tmp_path):
+    """On a run whose last epoch is not its best, the checkpoint holds the best epoch's weights
+    (equal to a run stopped there) and says which epoch it was; the quality report is theirs,
+    on the validation set."""
+    train_dir, val_dir = tiny_data
+    common = dict(train=str(train_dir), val=str(val_dir), hidden=8, lr=0.01, seed=3)
+    cfg = TrainConfig(output=str(tmp_path / "a" / "m.pt"), epochs=4, **common)
+    report = train(cfg, log=lambda m: None)
+    val_mae = [float(r["val_mae"]) for r in csv.DictReader(open(cfg.sidecar(".curve.csv")))]
+    best = int(np.argmin(val_mae)) + 1
+    assert best != 4, val_mae  # the scenario this test is about
+    assert report["best_epoch"] == best and report["epochs"] == 4
+    data = torch.load(cfg.output, weights_only=True)
+    assert data["train"]["best_epoch"] == best
+    assert "best_epoch" not in json.loads(cfg.sidecar(".config.json").read_text())
+    stopped = TrainConfig(
+        output=str(tmp_path / "b" / "m.pt"), epochs=best, decision_envs=0, **common
+    )
+    train(stopped, log=lambda m: None)
+    ref = torch.load(stopped.output, weights_only=True)["state_dict"]
+    assert all(torch.equal(data["state_dict"][k], ref[k]) for k in ref)
+    gs, _ = load_graphs(val_dir)
+    est = Estimator.load(cfg.output)
+    mae = float(np.abs(predict(est.model, gs, est.target_scale) - gs.y.numpy()).mean())
+    assert report["val"]["states"] == 60 and report["val"]["model"]["mae"] == pytest.approx(mae)
+    assert mae == pytest.approx(val_mae[best - 1], rel=1e-5)
+    dec = report["decisions"]
+    assert dec["environments"] == 2 and dec["decisions"] == 2 * 5 * 10
+    assert dec["spearman_within_env"] == report["val"]["model"]["spearman_within_env"]
+
+
+def test_without_validation_the_last_epoch_is_kept(tiny_data, tmp_path):
+    train_dir, _ = tiny_data
+    cfg = TrainConfig(train=str(train_dir), output=str(tmp_path / "m.pt"), epochs=2, hidden=8)
+    report = train(cfg, log=lambda m: None)
+    assert report["best_epoch"] == 2 and report["epoch_selection"] == "last epoch"
+    assert "decisions" not in report and "val" not in report
+    with pytest.raises(AntplanError, match="decision_envs"):
+        TrainConfig(train="x", output="y", decision_envs=-1)

@@ -105,7 +105,10 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
     add_config_option(p)
     add_parallel_options(p, "the environments")
     p.add_argument(
-        "--force", action="store_true", help="replace results made by another configuration"
+        "--force",
+        action="store_true",
+        help="replace results made by another configuration, and evaluate a model trained "
+        "under another world config than --config's",
     )
 
 
@@ -113,9 +116,10 @@ def run(args: argparse.Namespace) -> int:
     from antplan.commands import _flags as flags
     from antplan.commands._flags import cli_errors, domain_arg, world_config
     from antplan.commands._parallel import ShardBars
+    from antplan.core.errors import AntplanError
     from antplan.core.io import check_output_folder
     from antplan.experiments.datagen import resolve_backend
-    from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
+    from antplan.experiments.evaluate import ExperimentConfig, WorldMismatch, run_evaluation
 
     domain = domain_arg(args.domain)
     seeds = flags.seeds_arg(args.envs)
@@ -148,7 +152,10 @@ def run(args: argparse.Namespace) -> int:
                 force=args.force,
                 progress=bars,
                 scheduler_timeout=args.scheduler_timeout,
+                force_world=args.force,
             )
+        except WorldMismatch as exc:
+            raise AntplanError(exc.advice("--force")) from None
         finally:
             bars.close()
     print(f"antplan evaluate: {summary}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from antplan.commands._flags import add_domain_option
+from antplan.commands._flags import add_config_option, add_domain_option
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -22,7 +22,8 @@ EPILOG = """\
 examples:
   antplan reproduce --scale smoke -o runs/smoke
   antplan reproduce --scale small -o runs/small --workers 2
-  antplan reproduce --scale paper -o runs/paper"""
+  antplan reproduce --scale paper -o runs/paper
+  antplan reproduce --scale small --config world.json -o runs/small-world"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -53,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="states the data sets label (datagen --state-source; default: random)",
     )
     add_domain_option(p)
+    add_config_option(p)
     p.set_defaults(func=run)
 
 
@@ -81,11 +83,13 @@ def run(args: argparse.Namespace) -> int:
         check_workers_arg,
         cli_errors,
         domain_arg,
+        world_config,
     )
     from antplan.commands._parallel import ShardBars
     from antplan.experiments.reproduce import SCALES, reproduce
 
     domain = domain_arg(args.domain)
+    world = world_config(args, domain)  # the data sets, the model and the evaluation
     output = args.output or f"runs/{args.scale}"
     bounded(args.seed, "--seed", 0, MAX_SEED)
     check_workers_arg(args.workers)
@@ -104,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=bars,
                 scheduler_timeout=args.scheduler_timeout,
                 state_source=args.state_source,
+                world=world,
             )
         finally:
             bars.close()

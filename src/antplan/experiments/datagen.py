@@ -26,7 +26,7 @@ from typing import Any
 from antplan import __version__
 from antplan.anticipation import labels
 from antplan.anticipation.states import STATE_SOURCES, states_to_label
-from antplan.core.errors import AntplanError, first_line
+from antplan.core.errors import AntplanError, first_line, plural
 from antplan.core.io import SHARDS, atomic_path, shard_path
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 from antplan.experiments.execution import (
@@ -412,10 +412,11 @@ class DatagenSummary:
         rate = self.plans / self.wall if self.wall > 0 else 0.0
         w = self.worker
         return (
-            f"{self.made} environments, {self.plans:,} plans in {self.wall:.1f} s "
+            f"{plural(self.made, 'environment')}, {self.plans:,} plans in {self.wall:.1f} s "
             f"({rate:,.0f} plans/s; worker time: generate {w['generate_s']:.1f} s, "
             f"plan {w['plan_s']:.1f} s, write {w['write_s']:.1f} s); data set of "
-            f"{self.manifest['environments']} environments, {self.manifest['plans']:,} labels "
+            f"{plural(self.manifest['environments'], 'environment')}, "
+            f"{self.manifest['plans']:,} labels "
             f"in {self.folder}"
         )
 

@@ -21,6 +21,7 @@ the A.P. policy chose another state than the myopic plan's end state).
 from __future__ import annotations
 
 import hashlib
+import json
 import logging
 import os
 import time
@@ -549,6 +550,58 @@ def check_model(path: str) -> None:
         raise AntplanError(f"{path}: model {what} are not finite (NaN or infinite); retrain it")
 
 
+class WorldMismatch(AntplanError):
+    """The model was trained under another world configuration than the evaluation's.
+
+    ``problem`` names the checkpoint and the first differing field; :meth:`advice` adds the
+    remedy with the caller's name for going on anyway (e.g. a command-line flag).
+    """
+
+    def __init__(self, problem: str):
+        self.problem = problem
+        super().__init__(self.advice("force_world=True"))
+
+    def advice(self, force: str) -> str:
+        """The message with ``force`` named as the way to evaluate anyway."""
+        return f"{self.problem}; use the model's world config, or {force} to evaluate anyway"
+
+
+def check_model_world(cfg: ExperimentConfig, force: bool = False) -> None:
+    """Refuse (:class:`WorldMismatch`) a model whose training data had another world
+    configuration than ``cfg.world``; with ``force`` log a warning instead. A checkpoint that
+    records no world (made before antplan recorded it) is accepted with a warning."""
+    from antplan.learning.checkpoint import load_checkpoint
+
+    ck = load_checkpoint(cfg.model)
+    if ck.domain != cfg.domain:
+        raise AntplanError(f"{cfg.model}: trained on domain {ck.domain}, evaluating {cfg.domain}")
+    if ck.world is None:
+        log.warning(
+            "%s records no world config (made before antplan recorded it); "
+            "not checked against the evaluation's",
+            cfg.model,
+        )
+        return
+    domain = get_domain(cfg.domain)
+    try:
+        trained = domain.config_from_json(ck.world).to_json()
+    except AntplanError as exc:
+        raise AntplanError(f"{cfg.model}: checkpoint field 'world': {exc}") from None
+    wanted = domain.config_from_json(cfg.world).to_json()
+    diff = [k for k in sorted({*trained, *wanted}) if trained.get(k) != wanted.get(k)]
+    if not diff:
+        return
+    more = f", and {plural(len(diff) - 1, 'more field')}" if len(diff) > 1 else ""
+    problem = (
+        f"{cfg.model}: trained on another world config than this evaluation's (field "
+        f"'{diff[0]}': model {json.dumps(trained.get(diff[0]))}, evaluation "
+        f"{json.dumps(wanted.get(diff[0]))}{more})"
+    )
+    if not force:
+        raise WorldMismatch(problem)
+    log.warning("%s; evaluating anyway, as forced", problem)
+
+
 # -- the stage --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class EvaluationSummary:
@@ -577,17 +630,21 @@ def run_evaluation(
     force: bool = False,
     progress: Progress | None = None,
     scheduler_timeout: float | None = None,
+    force_world: bool = False,
 ) -> EvaluationSummary:
     """Evaluate ``cfg`` into ``folder`` (resumable: finished environments are skipped).
 
     ``workers`` local processes or the Dask ``scheduler`` (waiting at most
     ``scheduler_timeout`` s for a worker); ``progress`` hears of every
     environment (stage ``evaluate``). Messages go to the ``antplan.experiments.evaluate`` logger.
+    ``force`` redoes a folder made by another configuration; ``force_world`` evaluates a model
+    trained under another world configuration (:func:`check_model_world`) instead of refusing.
     """
     folder = Path(folder)
     check_workers(workers)
     if cfg.needs_model:
         check_model(cfg.model)
+        check_model_world(cfg, force=force_world)
     todo = prepare_results_folder(folder, cfg, force=force)
     n_workers = 1 if scheduler else local_workers(workers, len(todo))
     log.info(

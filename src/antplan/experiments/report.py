@@ -390,6 +390,8 @@ def table_markdown(summary: dict[str, Any]) -> str:
     frac = summary.get("oracle_fraction")
     if frac:
         lines += ["", oracle_sentence(frac)]
+    if summary.get("estimator"):
+        lines += ["", estimator_sentence(summary["estimator"])]
     lines += [
         "",
         "Intervals: 95 % two-stage bootstrap (environments, then sequences within each; "
@@ -409,6 +411,41 @@ def oracle_sentence(frac: dict[str, Any]) -> str:
         f"environments, {frac['sequences']} sequences where the oracle ran): {pct}"
         f"{f' (95 % CI {ival})' if ival else ''}; avg cost per task there: myopic "
         f"{frac['myopic']:.1f}, ap {frac['ap']:.1f}, oracle-ap {frac['oracle_ap']:.1f}."
+    )
+
+
+def estimator_quality(results: str | Path) -> dict[str, Any] | None:
+    """The evaluated model's decision-level quality (``decisions`` of the ``.quality.json``
+    beside its checkpoint, :mod:`antplan.learning.decisions`) and its kept epoch, or None."""
+    from antplan.core.io import read_json
+    from antplan.experiments.evaluate import load_config
+
+    model = load_config(results).model
+    path = Path(model).with_name(Path(model).stem + ".quality.json") if model else None
+    if path is None or not path.is_file():
+        return None
+    data = read_json(path)
+    dec = data.get("decisions") if isinstance(data, dict) else None
+    if not isinstance(dec, dict):
+        return None
+    return {"best_epoch": data.get("best_epoch"), **dec}
+
+
+def estimator_sentence(q: dict[str, Any]) -> str:
+    """The decision-level quality as one sentence (issue 10)."""
+
+    def f(key: str, fmt: str, scale: float = 1.0) -> str:
+        return "n/a" if q.get(key) is None else format(scale * q[key], fmt)
+
+    return (
+        f"Estimator decisions (validation: {q.get('environments')} environments, "
+        f"{q.get('multi_candidate_decisions')} decisions with |G_tau| > 1 along myopic "
+        f"sequences): top-1 agreement with the exact choice {f('top1', '.0f', 100)} % (myopic "
+        f"{f('myopic_top1', '.0f', 100)} %), mean regret {f('regret', '.1f')} against "
+        f"{f('myopic_regret', '.1f')} for always keeping the myopic state (ratio "
+        f"{f('regret_ratio', '.2f')}), within-decision Spearman "
+        f"{f('spearman_within_decision_v_ap', '.2f')} of V_AP, within-environment Spearman "
+        f"{f('spearman_within_env', '.2f')}; weights of epoch {q.get('best_epoch')}."
     )
 
 
@@ -577,6 +614,11 @@ def write_report(results: str | Path, out: str | Path, example: bool = True) -> 
     out = Path(out)
     rows = load_rows(results)
     summary = summarise(rows)
+    try:
+        summary["estimator"] = estimator_quality(results)
+    except AntplanError as exc:  # a damaged quality file: the rest still stands
+        log.warning("no estimator quality (%s)", exc)
+        summary["estimator"] = None
     write_text_atomic(
         out / "table.md", "# Table I: average cost per task\n\n" + table_markdown(summary)
     )

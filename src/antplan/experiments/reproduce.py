@@ -83,7 +83,17 @@ SCALES: dict[str, Scale] = {
         "small", (0, 40), (10000, 10010), 100, 5, (20000, 20008), 20, 10, 200, 4, budget_s=300
     ),
     "paper": Scale(
-        "paper", (0, 250), (10000, 10150), 200, 10, (20000, 20032), 100, 10, 200, 8, budget_s=1800
+        "paper",
+        (0, 250),
+        (10000, 10150),
+        200,
+        10,
+        (20000, 20032),
+        100,
+        10,
+        200,
+        None,  # the oracles on all 32 (issue 10: the oracle fraction needs 16 or more)
+        budget_s=1800,
     ),
 }
 
@@ -101,6 +111,7 @@ def _datagen_stage(
     parallel: dict,
     progress: Progress | None,
     state_source: str = "random",
+    world: Any = None,
 ) -> None:
     """Both data sets; a finished one is only verified (a damaged shard is made again)."""
     from antplan.experiments.datagen import DatagenConfig, resolve_backend, run_datagen
@@ -114,6 +125,7 @@ def _datagen_stage(
             backend=resolve_backend(None, domain),
             domain=domain,
             state_source=state_source,
+            world=world,
         )
         summary = run_datagen(cfg, folder, **parallel, progress=progress)
         log.info("datagen: %s", summary)
@@ -139,7 +151,14 @@ def _train_stage(scale: Scale, out: Path, seed: int) -> Path:
 
 
 def _evaluate_stage(
-    scale: Scale, out: Path, model: Path, seed: int, domain: str, parallel: dict, progress
+    scale: Scale,
+    out: Path,
+    model: Path,
+    seed: int,
+    domain: str,
+    parallel: dict,
+    progress,
+    world: Any = None,
 ) -> None:
     from antplan.experiments.datagen import resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
@@ -156,6 +175,7 @@ def _evaluate_stage(
         prep_iterations=scale.prep_iterations,
         backend=resolve_backend(None, domain),
         domain=domain,
+        world=world.to_json() if world is not None else None,
     )
     summary = run_evaluation(cfg, out / "results", **parallel, progress=progress)
     log.info("evaluate: %s", summary)
@@ -171,8 +191,12 @@ def reproduce(
     progress: Progress | None = None,
     scheduler_timeout: float | None = None,
     state_source: str = "random",
+    world: Any = None,
 ) -> dict[str, Any]:
     """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
+
+    ``world`` is the domain's world configuration (None: its default) for the data sets, hence
+    the model's training record, and the evaluation; recorded in ``scale.json`` when given.
 
     ``state_source`` is where the labelled states come from (datagen's ``state_source``;
     recorded in ``scale.json`` unless it is the default ``random``).
@@ -188,11 +212,12 @@ def reproduce(
     workers = workers if workers is not None or scheduler else scale.workers
     parallel = {"workers": workers, "scheduler": scheduler, "scheduler_timeout": scheduler_timeout}
     extra = {} if state_source == "random" else {"state_source": state_source}
+    extra.update({} if world is None else {"world": world.to_json()})
     write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})
     timings: dict[str, float] = {}
 
     t = time.perf_counter()
-    _datagen_stage(scale, out, domain, parallel, progress, state_source)
+    _datagen_stage(scale, out, domain, parallel, progress, state_source, world)
     timings["datagen"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -200,7 +225,7 @@ def reproduce(
     timings["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _evaluate_stage(scale, out, model, seed, domain, parallel, progress)
+    _evaluate_stage(scale, out, model, seed, domain, parallel, progress, world)
     timings["evaluate"] = time.perf_counter() - t
 
     t = time.perf_counter()

@@ -4,11 +4,20 @@ Contents: ``format``/``format_version``, ``domain`` (the registered domain of th
 data), ``feature_schema_version`` (of that domain's graphs when the model was trained; loading
 checks it against the domain's encoder now), ``graph`` (graph options, e.g. the robot node),
 ``model`` (:class:`~antplan.learning.model.ModelConfig`), ``train`` (the TrainConfig as JSON),
-``target_scale`` (the model predicts V_AP / target_scale) and ``state_dict``.
+``target_scale`` (the model predicts V_AP / target_scale), ``world`` (the world configuration
+JSON of the training data; absent in checkpoints made before antplan recorded it) and
+``state_dict``.
+
+The bytes depend only on what was trained, never on where or when: the training record leaves
+out the TrainConfig's paths (:data:`PATH_FIELDS`; ``model.config.json`` beside the checkpoint
+keeps them), and the archive is written from memory under the fixed inner name ``archive``
+(``torch.save`` to a path would name it after the temporary file). Two identical trainings
+give identical ``model.pt`` files.
 """
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import warnings
@@ -18,6 +27,7 @@ from typing import Any
 
 import torch
 
+from antplan.anticipation.labels import MANIFEST, dataset_checksums, read_manifest, shard_metadata
 from antplan.core.errors import AntplanError, first_line
 from antplan.core.io import atomic_path
 from antplan.domains import get_domain
@@ -25,6 +35,8 @@ from antplan.learning.model import AntModel, ModelConfig
 
 FORMAT = "antplan.checkpoint"
 FORMAT_VERSION = 1
+PATH_FIELDS = ("train", "val", "output", "cache_dir")
+"""TrainConfig fields naming files or folders: left out of the checkpoint's training record."""
 
 
 @dataclass
@@ -36,6 +48,8 @@ class Checkpoint:
     target_scale: float
     robot: bool
     train: dict[str, Any]
+    world: dict[str, Any] | None = None
+    """World configuration JSON of the training data (None: an older checkpoint, unknown)."""
 
 
 def save_checkpoint(
@@ -46,22 +60,59 @@ def save_checkpoint(
     target_scale: float,
     robot: bool,
     train: dict[str, Any],
+    world: dict[str, Any] | None = None,
+    data: str | os.PathLike | None = None,
 ) -> None:
     """Write the checkpoint of a model trained on ``domain``'s graphs, atomically (a reader
-    never sees half a file)."""
-    data = {
+    never sees half a file), byte-identical for identical trainings.
+
+    ``world`` is the training data's world configuration JSON; given the training data set
+    folder ``data`` instead, it is read from there (:func:`dataset_world`). ``train`` is the
+    training record, stored without its :data:`PATH_FIELDS`.
+    """
+    if world is None and data is not None:
+        world = dataset_world(data)
+    contents = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "domain": domain,
         "feature_schema_version": get_domain(domain).graph.feature_schema_version,
         "graph": {"robot": bool(robot)},
         "model": model.config.to_json(),
-        "train": train,
+        "train": {k: v for k, v in train.items() if k not in PATH_FIELDS},
         "target_scale": float(target_scale),
+        **({"world": dict(world)} if world is not None else {}),
         "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
     }
+    buffer = io.BytesIO()  # a buffer, not a path: the archive's inner name is then fixed
+    torch.save(contents, buffer)
     with atomic_path(path) as tmp:
-        torch.save(data, tmp)
+        tmp.write_bytes(buffer.getvalue())
+
+
+def dataset_world(folder: str | os.PathLike) -> dict[str, Any] | None:
+    """The world configuration JSON a data set was labelled under: its manifest's
+    ``config.world``, which every shard's metadata must repeat (without a manifest: the
+    shards', which must agree). None when nothing records it."""
+    folder = Path(folder)
+    pairs = dataset_checksums(folder)
+    world = None
+    if (folder / MANIFEST).exists():
+        config = read_manifest(folder).get("config")
+        world = config.get("world") if isinstance(config, dict) else None
+    for shard, _ in pairs:
+        meta = shard_metadata(shard).get("world")
+        if world is None:
+            world = meta
+        elif meta is not None and meta != world:
+            field = next(k for k in sorted({*meta, *world}) if meta.get(k) != world.get(k))
+            raise AntplanError(
+                f"{shard}: labelled under another world config than the rest of {folder} "
+                f"(field '{field}')"
+            )
+    if world is not None and not isinstance(world, dict):
+        raise AntplanError(f"{folder}: world config is {world!r}, expected a JSON object")
+    return world
 
 
 def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
@@ -88,12 +139,17 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     domain = _check_domain(path, data)
     try:
         config, scale, robot, train = _check_fields(data)
+        world = data.get("world")
+        if world is not None and not isinstance(world, dict):
+            raise AntplanError("field 'world': expected an object")
         model = AntModel(config)
         model.load_state_dict(data["state_dict"], strict=True)
     except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, AntplanError) as exc:
         raise AntplanError(f"{path}: damaged checkpoint ({first_line(exc)})") from None
     model.eval()
-    return Checkpoint(model=model, domain=domain, target_scale=scale, robot=robot, train=train)
+    return Checkpoint(
+        model=model, domain=domain, target_scale=scale, robot=robot, train=train, world=world
+    )
 
 
 #: Inclusive bounds of the model shape a checkpoint may ask for (a hand-edited width of 10^9

@@ -7,7 +7,8 @@ exact choice, argmin of V*_{s'}(s0) + V_AP(s') (Eq. 3), both scored at the candi
 the learned A.P. scores (ties go to the myopic end state, as in A.P.). Reported:
 
 * ``top1``: fraction of decisions where the estimator's choice has the exact optimal total
-  (the exact choice, or a candidate tied with it);
+  (the exact choice, or a candidate tied with it); ``myopic_top1`` the same for always keeping
+  the myopic end state (what a constant estimator does);
 * ``regret``: mean over decisions of exact total of the chosen minus exact total of the best;
   ``myopic_regret`` the same for always keeping the myopic end state, ``regret_ratio`` the one
   over the other (0: the exact choices; 1: no better than myopic);
@@ -100,6 +101,7 @@ def _mean(xs: list) -> float | None:
 def summarise_decisions(scores: Sequence[DecisionScores], decisions: int) -> dict:
     """The figures of the module doc from :func:`decision_scores`' output (strict JSON)."""
     regret, myopic_regret, agree, rho_total, rho_v = [], [], [], [], []
+    myopic_agree: list[bool] = []
     for d in scores:
         exact_total = d.costs + d.exact
         chosen = choose(d.costs + d.estimate)
@@ -107,6 +109,7 @@ def summarise_decisions(scores: Sequence[DecisionScores], decisions: int) -> dic
         regret.append(float(exact_total[chosen]) - best)
         myopic_regret.append(float(exact_total[0]) - best)
         agree.append(regret[-1] == 0.0)
+        myopic_agree.append(myopic_regret[-1] == 0.0)
         rho_total.append(_rho(d.costs + d.estimate, exact_total))
         rho_v.append(_rho(d.estimate, d.exact))
     mean_regret, mean_myopic = _mean(regret), _mean(myopic_regret)
@@ -119,6 +122,7 @@ def summarise_decisions(scores: Sequence[DecisionScores], decisions: int) -> dic
         "environments": len({d.env for d in scores}),
         "candidates_per_decision": _mean([len(d.costs) for d in scores]),
         "top1": _mean([float(a) for a in agree]),
+        "myopic_top1": _mean([float(a) for a in myopic_agree]),
         "regret": mean_regret,
         "myopic_regret": mean_myopic,
         "regret_ratio": ratio,
@@ -145,7 +149,7 @@ def decision_quality(
         "held-out envs, myopic task sequences; decisions with |G_tau| > 1 only; top1 = share "
         "where the estimator's choice has the exact optimal total (plan cost + exact V_AP at "
         "the candidates A.P. scores); regret = mean exact total of the chosen minus the best; "
-        "myopic_regret the same for always keeping the myopic end state; regret_ratio = "
+        "myopic_* the same for always keeping the myopic end state; regret_ratio = "
         "regret / myopic_regret; spearman_within_decision: estimated vs exact totals, "
         "_v_ap: estimate vs exact V_AP, mean over decisions"
     )

@@ -287,6 +287,7 @@ def _write_outputs(
         target_scale=scale,
         robot=config.robot_node,
         train={**train_json, "best_epoch": best_epoch},
+        data=config.train,
     )
     write_json_atomic(config.sidecar(".config.json"), train_json)
     _write_curve(config, rows)

@@ -87,6 +87,10 @@ class Task:
         )
 
 
+MAX_ATTEMPTS = 100_000
+"""Draws of the rejection sampler before the rest of the tasks come from the enumeration."""
+
+
 def task_distribution(env: Env, rng: np.random.Generator) -> tuple[tuple[Task, float], ...]:
     """Sample the environment's 20-25 distinct tasks; uniform probabilities.
 
@@ -95,19 +99,48 @@ def task_distribution(env: Env, rng: np.random.Generator) -> tuple[tuple[Task, f
     colour (when that region exists), otherwise to a uniformly chosen non-white region. Two
     directives into one region are kept only if the region holds two blocks, so every task is
     achievable from every state (at least one location is always free).
+
+    Tasks are drawn until ``n`` are distinct (``n`` drawn from ``config.tasks``). When the
+    sampler can produce fewer than ``n`` distinct tasks at all (:func:`producible_tasks`; e.g.
+    ``colour_match`` 1.0 with few blocks), the distribution is every one of them, in a seeded
+    order. When ``n`` exist but :data:`MAX_ATTEMPTS` draws did not find them all, the rest are
+    drawn without replacement from the producible tasks not yet found. Where drawing alone
+    succeeds, the tasks (and the random draws) are exactly those of antplan before this rule.
     """
-    cfg = env.config
+    lo, hi = env.config.tasks
+    n_tasks = int(rng.integers(lo, hi + 1))
+    found = producible_tasks(env, limit=n_tasks)
+    if not found:
+        raise AntplanError(
+            f"environment {env.seed}: the task sampler can produce no achievable task under "
+            "this config (every two-directive task overfills a region and "
+            "two_directive_fraction is 1)"
+        )
+    if len(found) < n_tasks:
+        tasks = [found[int(i)] for i in rng.permutation(len(found))]
+    else:
+        tasks = _draw_distinct(env, rng, n_tasks)
+        if len(tasks) < n_tasks:
+            seen = set(tasks)
+            rest = [t for t in producible_tasks(env) if t not in seen]
+            pick = rng.choice(len(rest), size=n_tasks - len(tasks), replace=False)
+            tasks += [rest[int(i)] for i in pick]
+    p = 1.0 / len(tasks)
+    return tuple((t, p) for t in tasks)
+
+
+def _sampled_blocks_regions(env: Env) -> tuple[list[int], list[int], dict[str, int]]:
+    """Non-white blocks, non-white regions and the region of each colour (by index)."""
     blocks = [i for i, b in enumerate(env.blocks) if b.colour != "white"]
     regions = [i for i, r in enumerate(env.regions) if r.colour != "white"]
-    by_colour = {env.regions[i].colour: i for i in regions}
-    lo, hi = cfg.tasks
-    n_tasks = int(rng.integers(lo, hi + 1))
-    singles = len(blocks) * len(regions)
-    pairs = len(blocks) * (len(blocks) - 1) // 2 * len(regions) ** 2
-    if singles + pairs < n_tasks:
-        raise AntplanError(
-            f"environment {env.seed}: only {singles + pairs} distinct tasks, {n_tasks} needed"
-        )
+    return blocks, regions, {env.regions[i].colour: i for i in regions}
+
+
+def _draw_distinct(env: Env, rng: np.random.Generator, n_tasks: int) -> list[Task]:
+    """Up to ``n_tasks`` distinct achievable tasks from at most :data:`MAX_ATTEMPTS` draws
+    (the draws, in their order, are the sampler's since antplan 0.1: do not reorder them)."""
+    cfg = env.config
+    blocks, regions, by_colour = _sampled_blocks_regions(env)
 
     def target(b: int) -> int:
         own = by_colour.get(env.blocks[b].colour)
@@ -117,11 +150,9 @@ def task_distribution(env: Env, rng: np.random.Generator) -> tuple[tuple[Task, f
 
     tasks: list[Task] = []
     seen: set[Task] = set()
-    attempts = 0
-    while len(tasks) < n_tasks:
-        attempts += 1
-        if attempts > 100_000:
-            raise AntplanError(f"environment {env.seed}: could not sample {n_tasks} distinct tasks")
+    for _ in range(MAX_ATTEMPTS):
+        if len(tasks) == n_tasks:
+            break
         k = 2 if (len(blocks) >= 2 and rng.random() < cfg.two_directive_fraction) else 1
         chosen = rng.choice(len(blocks), size=k, replace=False)
         directives = []
@@ -136,5 +167,46 @@ def task_distribution(env: Env, rng: np.random.Generator) -> tuple[tuple[Task, f
         if task not in seen:
             seen.add(task)
             tasks.append(task)
-    p = 1.0 / len(tasks)
-    return tuple((t, p) for t in tasks)
+    return tasks
+
+
+def producible_tasks(env: Env, limit: int | None = None) -> list[Task]:
+    """The distinct achievable tasks :func:`task_distribution`'s draws can produce under the
+    env's config (the first ``limit`` of them, in a fixed order: singles, then pairs).
+
+    A draw sends a block to its own colour's region only when ``colour_match`` is 1 (a uniform
+    draw in [0, 1) is always below 1), else anywhere non-white; it has one directive unless
+    ``two_directive_fraction`` is 1 (and two blocks exist), two unless it is 0 (or one block
+    exists); and it is kept only if achievable (two blocks fit the region they share).
+    """
+    cfg = env.config
+    blocks, regions, by_colour = _sampled_blocks_regions(env)
+    name = {b: env.blocks[b].name for b in blocks}
+
+    def targets(b: int) -> list[int]:
+        own = by_colour.get(env.blocks[b].colour)
+        return [own] if own is not None and cfg.colour_match >= 1.0 else regions
+
+    def candidates():
+        if len(blocks) < 2 or cfg.two_directive_fraction < 1.0:
+            for b in blocks:
+                for r in targets(b):
+                    yield ((name[b], env.regions[r].name),)
+        if len(blocks) >= 2 and cfg.two_directive_fraction > 0.0:
+            for i, b in enumerate(blocks):
+                for c in blocks[i + 1 :]:
+                    for r in targets(b):
+                        for q in targets(c):
+                            yield (name[b], env.regions[r].name), (name[c], env.regions[q].name)
+
+    out: list[Task] = []
+    for directives in candidates():
+        if limit is not None and len(out) >= limit:
+            break
+        task = Task(directives)
+        try:
+            env.check_task(task)
+        except AntplanError:
+            continue
+        out.append(task)
+    return out
