@@ -132,12 +132,130 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const PyProblem& self, I32Mat
   return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
 }
 
+using I32Out = nb::ndarray<nb::numpy, int32_t, nb::ndim<2>>;
+
+nb::tuple int_tuple(const std::vector<int32_t>& v) {
+  nb::tuple t = nb::steal<nb::tuple>(PyTuple_New(Py_ssize_t(v.size())));
+  for (size_t i = 0; i < v.size(); ++i) PyTuple_SET_ITEM(t.ptr(), i, PyLong_FromLong(v[i]));
+  return t;
+}
+
+nb::list macro_list(const std::vector<antplan::Macro>& macros) {
+  nb::list out;
+  for (const auto& m : macros) out.append(nb::make_tuple(int(m.first), int(m.second)));
+  return out;
+}
+
+I32Out rows_array(std::vector<int32_t>&& rows, size_t width) {
+  auto* data = new std::vector<int32_t>(std::move(rows));
+  nb::capsule owner(data, [](void* q) noexcept { delete static_cast<std::vector<int32_t>*>(q); });
+  return I32Out(data->data(), {data->size() / width, width}, owner);
+}
+
+//! Solve, then where the plan ends: (cost, macros, end blocks, end robot, end held); the end is
+//! the start state unless solved.
+nb::tuple plan_and_end(const PyProblem& self, std::vector<int32_t>& blocks, int& robot, int& held,
+                       const antplan::CompiledGoal& g, int64_t max_nodes, antplan::Result& r,
+                       std::vector<int>& order) {
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const std::string err =
+      antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  {
+    nb::gil_scoped_release release;
+    r = antplan::solve(self.p, g, blocks.data(), robot, held, true, max_nodes);
+  }
+  if (r.cost >= 0) order = antplan::macro_end(self.p, blocks, robot, held, r.macros);
+  return nb::make_tuple(r.cost, macro_list(r.macros), int_tuple(blocks), robot, held);
+}
+
+//! The gym's decision step for one task: the myopic plan and Alg. 1's candidates in one call.
+nb::tuple decide(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
+                 const PyGoal* goal, I32Vec target, int limit, int keep, int64_t max_nodes) {
+  check_goal_owner(self, goal);
+  const size_t n = size_t(self.p.n_blocks);
+  if (target.shape(0) != n) throw std::invalid_argument("target must have one entry per block");
+  for (size_t b = 0; b < n; ++b)
+    if (target(b) < -1 || target(b) >= self.p.n_regions)
+      throw std::invalid_argument("target region out of range");
+  if (limit < 1 || keep < 0) throw std::invalid_argument("limit must be >= 1 and keep >= 0");
+  const std::vector<int32_t> start = blocks;
+  antplan::Result r;
+  std::vector<int> moving;
+  nb::tuple plan = plan_and_end(self, blocks, robot, held, goal->g, max_nodes, r, moving);
+  antplan::Candidates c;
+  if (r.cost >= 0)
+    c = antplan::alternate_goal_states(self.p, start.data(), blocks.data(), robot, moving,
+                                       target.data(), limit, keep);
+  return nb::make_tuple(plan, c.total, c.capped, rows_array(std::move(c.rows), n + 1));
+}
+
+//! An optimal plan to an exact state (every block with a location at it) and where it ends.
+nb::tuple solve_to(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
+                   I32Vec target, int64_t max_nodes) {
+  const int n = self.p.n_blocks;
+  if (int(target.shape(0)) != n) throw std::invalid_argument("target must have one entry per block");
+  const std::vector<int32_t> none(size_t(n), -1);
+  const antplan::CompiledGoal g(self.p, none.data(), target.data(), n, false);
+  antplan::Result r;
+  std::vector<int> moving;
+  return plan_and_end(self, blocks, robot, held, g, max_nodes, r, moving);
+}
+
+using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+//! One hand-empty state's GNN graph from its environment's layout (graph.single_state_graph's
+//! common path): (x, kinds, links), x the static features with every block's coordinates
+//! (columns xy, xy + 1) set to its location's, links the static ones then (location, block) and
+//! (block, location) per block, kinds 0 for static links and 1 for the state's own.
+nb::tuple state_graph(F32Mat x_static, F32Mat place_xy, I64Mat static_links, int first_location,
+                      int first_block, int xy, std::vector<int32_t> blocks) {
+  const size_t N = x_static.shape(0), F = x_static.shape(1), S = static_links.shape(0);
+  const size_t k = blocks.size(), P = place_xy.shape(0);
+  if (static_links.shape(1) != 2 || place_xy.shape(1) != 2)
+    throw std::invalid_argument("static links and place coordinates must have two columns");
+  if (xy < 0 || size_t(xy) + 2 > F || first_block < 0 || size_t(first_block) + k > N ||
+      first_location < 0)
+    throw std::invalid_argument("layout indices out of range");
+  for (int32_t l : blocks)
+    if (l < 0 || size_t(l) >= P || size_t(first_location + l) >= N)
+      throw std::invalid_argument("block location out of range (a held block?)");
+  auto* x = new float[N * F];
+  std::copy(x_static.data(), x_static.data() + N * F, x);
+  const float* pxy = place_xy.data();
+  for (size_t b = 0; b < k; ++b) {
+    x[(first_block + b) * F + xy] = pxy[2 * blocks[b]];
+    x[(first_block + b) * F + xy + 1] = pxy[2 * blocks[b] + 1];
+  }
+  const size_t E = S + 2 * k;
+  auto* links = new int64_t[E * 2];
+  auto* kinds = new int64_t[E > 0 ? E : 1];
+  std::copy(static_links.data(), static_links.data() + S * 2, links);
+  for (size_t b = 0; b < k; ++b) {
+    const int64_t loc = first_location + blocks[b], node = int64_t(first_block + b);
+    links[2 * (S + b)] = loc;
+    links[2 * (S + b) + 1] = node;
+    links[2 * (S + k + b)] = node;
+    links[2 * (S + k + b) + 1] = loc;
+  }
+  for (size_t e = 0; e < E; ++e) kinds[e] = e < S ? 0 : 1;
+  nb::capsule ox(x, [](void* q) noexcept { delete[] static_cast<float*>(q); });
+  nb::capsule ol(links, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  nb::capsule ok(kinds, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::make_tuple(nb::ndarray<nb::numpy, float, nb::ndim<2>>(x, {N, F}, ox),
+                        nb::ndarray<nb::numpy, int64_t, nb::ndim<1>>(kinds, {E}, ok),
+                        nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(links, {E, 2}, ol));
+}
+
 }  // namespace
 
 NB_MODULE(_native, m) {
   m.doc() = "antplan native exact planner: A* over pick-and-place macro steps (C++17).";
   m.def("abi_version", []() { return kAbiVersion; }, "Version of the native planner's Python ABI.");
   m.attr("DEFAULT_MAX_NODES") = kDefaultMaxNodes;
+  m.def("state_graph", &state_graph, "x_static"_a, "place_xy"_a, "static_links"_a,
+        "first_location"_a, "first_block"_a, "xy"_a, "blocks"_a,
+        "One hand-empty state's graph: (x (N, F) float32, kinds (E,) int64, links (E, 2) int64).");
 
   nb::class_<PyGoal>(m, "Goal", "A goal compiled for one Problem (create with Problem.goal).")
       .def_prop_ro("n_goal_blocks", [](const PyGoal& g) { return g.g.k; });
@@ -170,5 +288,14 @@ NB_MODULE(_native, m) {
       .def("costs", &costs, "blocks"_a, "robot"_a, "held"_a, "goals"_a, "threads"_a = 1,
            "max_nodes"_a = kDefaultMaxNodes,
            "Optimal costs, shape (states, goals), int64 (-1 unsolvable, -2 node limit);\n"
-           "the GIL is released and the work is split over `threads` threads.");
+           "the GIL is released and the work is split over `threads` threads.")
+      .def("decide", &decide, "blocks"_a, "robot"_a, "held"_a, "goal"_a, "target"_a, "limit"_a,
+           "keep"_a, "max_nodes"_a = kDefaultMaxNodes,
+           "The myopic plan and Alg. 1's candidates: ((cost, macros, end_blocks, end_robot,\n"
+           "end_held), total, capped, rows (min(total, keep), n_blocks + 1) int32); target[b]\n"
+           "is block b's task region or -1; capped: at least `limit` placements (not listed).")
+      .def("solve_to", &solve_to, "blocks"_a, "robot"_a, "held"_a, "target"_a,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Optimal plan to the exact placement `target` (per block a location, -1 = free):\n"
+           "(cost, macros, end_blocks, end_robot, end_held).");
 }

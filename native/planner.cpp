@@ -591,4 +591,108 @@ Result solve(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int
                               std::to_string(bits) + " bits, at most 128)");
 }
 
+std::vector<int> macro_end(const Problem& p, std::vector<int32_t>& blocks, int& robot, int& held,
+                           const std::vector<Macro>& macros) {
+  int where[kMaxLocations + 1];
+  for (int l = 0; l < p.L; ++l) where[l] = -1;
+  for (int b = 0; b < int(blocks.size()); ++b)
+    if (blocks[b] >= 0) where[blocks[b]] = b;
+  std::vector<int> order;
+  for (const Macro& m : macros) {
+    const int a = m.first, t = m.second;
+    int b = held;
+    if (a >= 0) {
+      if (a >= p.L || held >= 0 || where[a] < 0)
+        throw std::invalid_argument("macro plan: nothing to pick at " + std::to_string(a));
+      b = where[a];
+      where[a] = -1;
+    }
+    if (b < 0 || t < 0 || t >= p.L || where[t] >= 0)
+      throw std::invalid_argument("macro plan: cannot place at " + std::to_string(t));
+    blocks[b] = t;
+    where[t] = b;
+    held = -1;
+    robot = t;
+    order.erase(std::remove(order.begin(), order.end(), b), order.end());
+    order.push_back(b);
+  }
+  return order;
+}
+
+namespace {
+
+//! The lexicographic enumeration of goals._enumerate, as a depth-first search.
+struct Placements {
+  const std::vector<std::vector<int>>& allowed;
+  const std::vector<int>& mine;
+  const int32_t* start;
+  const std::vector<int>& moving;
+  int n_blocks, limit, keep;
+  Candidates& out;
+  std::vector<int> chosen;
+  uint64_t used = 0;
+  int count = 0;
+
+  //! False once the cap is reached (stop).
+  bool rec(size_t i) {
+    if (i == allowed.size()) {
+      if (chosen == mine) return true;
+      if (++count >= limit) {
+        out.capped = true;
+        return false;
+      }
+      if (count < keep) {  // row 0 is the end state
+        const size_t at = out.rows.size();
+        out.rows.insert(out.rows.end(), start, start + n_blocks);
+        for (size_t j = 0; j < moving.size(); ++j) out.rows[at + moving[j]] = chosen[j];
+        out.rows.push_back(chosen.back());
+      }
+      return true;
+    }
+    for (int loc : allowed[i]) {
+      if ((used >> loc) & 1) continue;
+      used |= uint64_t(1) << loc;
+      chosen[i] = loc;
+      const bool go_on = rec(i + 1);
+      used &= ~(uint64_t(1) << loc);
+      if (!go_on) return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+Candidates alternate_goal_states(const Problem& p, const int32_t* start, const int32_t* end,
+                                 int end_robot, const std::vector<int>& moving,
+                                 const int32_t* target, int limit, int keep) {
+  Candidates out;
+  const int n = p.n_blocks;
+  if (keep > 0) {
+    out.rows.assign(end, end + n);
+    out.rows.push_back(end_robot);
+  }
+  out.total = 1;
+  if (moving.empty()) return out;
+  std::vector<char> is_moving(n, 0);
+  for (int b : moving) is_moving[b] = 1;
+  uint64_t taken = 0;
+  for (int b = 0; b < n; ++b)
+    if (!is_moving[b] && start[b] >= 0) taken |= uint64_t(1) << start[b];
+  std::vector<std::vector<int>> allowed(moving.size());
+  std::vector<int> mine(moving.size());
+  for (size_t i = 0; i < moving.size(); ++i) {
+    const int b = moving[i];
+    mine[i] = end[b];
+    for (int l = 0; l < p.L; ++l)
+      if (!((taken >> l) & 1) && (target[b] < 0 || p.region[l] == target[b]))
+        allowed[i].push_back(l);
+  }
+  Placements walk{allowed, mine, start, moving, n, limit, keep, out,
+                  std::vector<int>(moving.size(), -1)};
+  walk.rec(0);
+  out.total = 1 + walk.count;
+  return out;
+}
+
 }  // namespace antplan

@@ -76,4 +76,24 @@ std::string check_state(const Problem& p, const int32_t* blocks, int n, int robo
 Result solve(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int robot, int held,
              bool want_plan, int64_t max_nodes);
 
+//! Where a macro plan ends from a state (blocks, robot, held updated in place), and the blocks it
+//! picks ordered by their last placement (goals.manipulated_blocks of the expanded plan).
+//! Throws std::invalid_argument if a macro picks from an empty location or places on a full one.
+std::vector<int> macro_end(const Problem& p, std::vector<int32_t>& blocks, int& robot, int& held,
+                           const std::vector<Macro>& macros);
+
+//! Alg. 1's G_tau (goals.alternate_goal_states) below its cap: the plan's end state first, then
+//! every injective placement of the `moving` blocks onto the locations the other blocks of
+//! `start` leave free (block b restricted to region target[b] unless -1), lexicographic, the end
+//! state's own placement skipped. `rows` holds the first `keep` candidates, n_blocks locations
+//! then the robot place each; `capped` says the placements reached `limit` (the caller samples).
+struct Candidates {
+  std::vector<int32_t> rows;
+  int total = 0;
+  bool capped = false;
+};
+Candidates alternate_goal_states(const Problem& p, const int32_t* start, const int32_t* end,
+                                 int end_robot, const std::vector<int>& moving,
+                                 const int32_t* target, int limit, int keep);
+
 }  // namespace antplan

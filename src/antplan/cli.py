@@ -31,7 +31,7 @@ EPILOG = """examples:
   antplan train data/train --val data/test -o model.pt
   antplan evaluate --model model.pt --envs 20000:20032 -o results/
   antplan report results/ -o report/
-  antplan reproduce --scale small           # all of the above, small sizes, under a minute
+  antplan reproduce --scale small           # all of the above at small sizes (budget 5 min)
 run 'antplan COMMAND --help' for the options and an example of each command."""
 
 

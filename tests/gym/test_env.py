@@ -102,7 +102,7 @@ def test_decision_candidates_are_ap_candidates_and_costs_are_planned():
         result = planner.solve(world, state, task.goal())
         assert info["next_myopic_cost"] == result.cost
         n = int(obs["action_mask"].sum())
-        assert n == len(env.candidates) and env.candidates[0] == env._myopic_end
+        assert n == len(env.candidates) and env.candidates[0] == env._myopic.end
         costs = [planner.solve(world, state, world.state_goal(c)).cost for c in env.candidates]
         assert costs[0] <= result.cost  # the myopic end state is reached at the myopic cost
         assert obs["candidate_costs"][1:n].tolist() == costs[1:]

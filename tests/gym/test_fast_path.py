@@ -150,3 +150,69 @@ def test_plan_end_equals_the_replay():
             goal = world.state_goal(world.random_state(rng))
             actions = planner.solve(world, state, goal).actions
             assert world.plan_end(state, actions) == simulate(world, state, actions).end
+
+
+def test_sequence_setup_equals_evaluate():
+    from antplan.experiments.evaluate import sequence_setup
+
+    env = ag.AntplanEnv(seeds=(0, 8), length=7, experiment_seed=5)
+    for e in range(8):
+        w = env._world(e)
+        for s in [*range(150), 2**31 - 1, 987654321]:
+            assert env._sequence_setup(w, s) == sequence_setup(env.config, w.env, s), (e, s)
+
+
+def _decisions(n_worlds=6, per_world=40):
+    """(world, state, task) triples: random start states, and states some plans ended in."""
+    from antplan.planning import get_planner
+
+    planner, rng = get_planner("native", domain="blockworld"), np.random.default_rng(7)
+    for seed in range(n_worlds):
+        world = get_domain().generate(seed)
+        tasks = [t for t, _ in world.tasks]
+        for i in range(per_world):
+            state = world.random_state(rng, robot=int(rng.integers(world.n_locations + 1)))
+            if i % 3 == 0:  # a state a plan ended in (robot on a location)
+                task = tasks[int(rng.integers(len(tasks)))]
+                state = world.plan_end(state, planner.solve(world, state, task.goal()).actions)
+            yield world, state, tasks[int(rng.integers(len(tasks)))], planner
+
+
+@pytest.mark.parametrize("limit,keep", [(5000, 64), (3, 2), (1, 1), (6, 64)])
+def test_native_decision_equals_planner_and_alg1(limit, keep):
+    """The one-call decision (myopic plan, end state, G_tau incl. the capped sampling, plans to
+    candidates) against the planner's solve, the simulator and env.alternate_goal_states."""
+    from antplan.planning.simulate import simulate
+
+    for world, state, task, planner in _decisions():
+        d = planner.decide(world, state, task, task.goal(), limit, keep)
+        ref = planner.solve(world, state, task.goal())
+        assert d.cost == ref.cost and d.actions == tuple(ref.actions)
+        assert d.end == simulate(world, state, ref.actions).end
+        cands = world.alternate_goal_states(state, task, ref.actions, d.end, limit)
+        assert d.total == len(cands) and d.candidates == cands[:keep]
+        enc = world.encode_states(cands[:keep])
+        cols = d.columns()
+        assert np.array_equal(cols["blocks"], enc["blocks"])
+        assert np.array_equal(cols["robot"], enc["robot"])
+        for i in range(1, len(d.candidates)):
+            p, c = d.plan_to(i), d.candidates[i]
+            r = planner.solve(world, state, world.state_goal(c))
+            assert p.cost == r.cost and p.actions == tuple(r.actions)
+            assert p.end == simulate(world, state, r.actions).end
+
+
+def test_native_graph_equals_the_encoder():
+    encoder = get_domain().graph
+    for world, state, task, planner in _decisions(4, 30):
+        d = planner.decide(world, state, task, task.goal(), 5000, 4)
+        for s in (state, d.end):
+            x, links, n_static = encoder.single_state_graph(world, s, False)
+            fast = d.graph(s)
+            if s.held >= 0:
+                assert fast is None
+                continue
+            kinds = np.zeros(len(links), dtype=np.int64)
+            kinds[n_static:] = 1
+            for got, want in zip(fast, (x, kinds, links), strict=True):
+                assert got.dtype == want.dtype and np.array_equal(got, want)

@@ -40,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--scale",
         choices=("smoke", "small", "paper"),
         default="paper",
-        help="sizes of the run (default: paper, the paper's sizes, about 15 min on 2 cores)",
+        help="sizes of the run (default: paper, the paper's sizes; budget 30 min on 2 cores)",
     )
     p.add_argument(
         "-o", "--output", default=None, metavar="OUT", help="run folder (default: runs/SCALE)"

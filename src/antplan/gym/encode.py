@@ -66,9 +66,18 @@ def state_graph(
     if fast is None:
         return batch_state_graph(encoder, env, state, robot, static)
     x, links, n_static = fast(env, state, robot)
-    kinds = np.zeros(len(links), dtype=np.int64)
-    kinds[n_static:] = DYNAMIC
-    return GraphInstance(x, kinds, links), static
+    key = (n_static, len(links))
+    kinds = _KINDS.get(key)
+    if kinds is None:
+        if len(_KINDS) > 4096:
+            _KINDS.clear()
+        kinds = _KINDS[key] = np.zeros(len(links), dtype=np.int64)
+        kinds[n_static:] = DYNAMIC
+    return GraphInstance(x, kinds.copy(), links), static
+
+
+_KINDS: dict[tuple[int, int], np.ndarray] = {}
+"""Edge-feature templates by (static edges, all edges)."""
 
 
 def batch_state_graph(
@@ -101,16 +110,26 @@ def candidate_arrays(
     states = list(states[:n])
     if not states:
         return {c.name: np.zeros((n, width), dtype=np.int16) for c in columns}
-    enc = env.encode_states(states)
+    return pad_columns(env, columns, env.encode_states(states), n, width)
+
+
+def pad_columns(
+    env: Env, columns: Sequence[Column], enc: dict[str, np.ndarray], n: int, width: int
+) -> dict[str, np.ndarray]:
+    """Encoded states (``env.encode_states``' columns, at most ``n`` rows) as
+    :func:`candidate_space` arrays, zero-padded to ``(n, width)``."""
     out = {}
-    for c in columns:
-        arr = np.zeros((n, width), dtype=np.int16)
-        col = np.asarray(enc[c.name]).reshape(len(states), -1)
-        if col.shape[1] > width:
-            raise AntplanError(
-                f"environment {env.seed}: state column '{c.name}' has {col.shape[1]} entries, "
-                f"more than option 'max_state_width' ({width})"
-            )
-        arr[: len(col), : col.shape[1]] = col
+    planes = np.zeros((len(columns), n, width), dtype=np.int16)  # one allocation, a view each
+    for c, arr in zip(columns, planes, strict=True):
+        col = enc[c.name]
+        if col.ndim == 1:
+            arr[: len(col), 0] = col
+        else:
+            if col.shape[1] > width:
+                raise AntplanError(
+                    f"environment {env.seed}: state column '{c.name}' has {col.shape[1]} "
+                    f"entries, more than option 'max_state_width' ({width})"
+                )
+            arr[: len(col), : col.shape[1]] = col
         out[c.name] = arr
     return out

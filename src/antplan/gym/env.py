@@ -20,19 +20,23 @@ from typing import Any
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.spaces import GraphInstance
 
+from antplan.anticipation.cost import task_probabilities
 from antplan.anticipation.planners import MAX_CANDIDATES
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
 from antplan.core.types import Action
 from antplan.domains import get_domain
 from antplan.experiments.datagen import SPLITS, parse_range
-from antplan.experiments.evaluate import ExperimentConfig, sequence_setup
+from antplan.experiments.evaluate import _TAG as _SEQUENCE_TAG
+from antplan.experiments.evaluate import ExperimentConfig
 from antplan.gym.encode import (
     GraphStatic,
     candidate_arrays,
     candidate_space,
     graph_space,
+    pad_columns,
     state_graph,
     task_tokens,
 )
@@ -68,6 +72,16 @@ def seed_range(seeds: Any) -> tuple[int, int]:
     return r.start, r.stop
 
 
+class _Plan:
+    """A plan the env executes: its cost, actions and end state (the native fast path returns
+    objects with the same attributes, the actions expanded lazily)."""
+
+    __slots__ = ("cost", "actions", "end")
+
+    def __init__(self, cost: int, actions: tuple[Action, ...], end: State | None):
+        self.cost, self.actions, self.end = cost, actions, end
+
+
 def _actions(actions) -> tuple[Action, ...]:
     """A plan as a tuple of tuples (planners may return lists)."""
     if type(actions) is tuple and (not actions or type(actions[0]) is tuple):
@@ -86,6 +100,8 @@ class _World:
     tokens: dict[Task, np.ndarray] = field(default_factory=dict)
     goals: dict[Task, Any] = field(default_factory=dict)
     names: dict[Task, str] = field(default_factory=dict)
+    cdf: np.ndarray | None = None
+    """P(tau)'s cumulative sums as ``Generator.choice`` computes them (the sequences' draws)."""
 
 
 class AntplanEnv(gymnasium.Env):
@@ -102,7 +118,10 @@ class AntplanEnv(gymnasium.Env):
     ``robot_node`` (the graph's robot node, as the GNN's option); ``max_goal_atoms`` and
     ``max_arity`` (the task encoding's shape); ``max_state_width`` (the candidates' row width);
     ``validate`` (replay every plan the env executes through the simulator, checking each
-    action; by default a plan's end state comes from the domain's ``plan_end`` when it has one).
+    action, and build decision mode's candidates in Python; by default a plan's end state comes
+    from the domain's ``plan_end`` when it has one, and decision mode uses the planner's
+    one-call ``decide`` when it has one: the myopic plan, its end state, Alg. 1's candidates,
+    plans to them and the state graph natively, actions expanded only when asked for).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -165,12 +184,16 @@ class AntplanEnv(gymnasium.Env):
             backend=backend,
         )
         self.planner = get_planner(backend, domain=domain)
+        # the planner's one-call decision step (myopic plan + Alg. 1), unless plans are checked
+        fast = mode == "decision" and not self.validate
+        self._decide = getattr(self.planner, "decide", None) if fast else None
         self._worlds: OrderedDict[int, _World] = OrderedDict()
         probe = self._world(self.config.envs[0]).env
         self.columns = probe.state_columns()
         self.action_space = spaces.Discrete(self._n_actions())
         self.observation_space = self._observation_space()
         self.state: State | None = None
+        self._masks: dict[int, np.ndarray] = {}
 
     # -- spaces -------------------------------------------------------------------------------
     def _n_actions(self) -> int:
@@ -223,6 +246,9 @@ class AntplanEnv(gymnasium.Env):
                 )
             w.tokens[task] = task_tokens(task, *self.task_shape[:1], self.task_shape[1] - 1)
             w.goals[task], w.names[task] = task.goal(), str(task)
+        p = task_probabilities(w.env)
+        w.cdf = (p / p.sum()).cumsum()
+        w.cdf /= w.cdf[-1]
         self._worlds[env_seed] = w
         if len(self._worlds) > _WORLD_CACHE:
             self._worlds.popitem(last=False)
@@ -248,7 +274,7 @@ class AntplanEnv(gymnasium.Env):
     @property
     def myopic_plan(self) -> tuple[Action, ...]:
         """The optimal plan of the current task from where it started (its myopic plan)."""
-        return self._myopic[1]
+        return self._myopic.actions
 
     def action_index(self, action: Action) -> int:
         """Primitive mode: the index of a ground action."""
@@ -260,7 +286,9 @@ class AntplanEnv(gymnasium.Env):
     @property
     def candidates(self) -> list[State]:
         """Decision mode: the current choices (G_tau truncated, or preparation's options)."""
-        return [c[0] for c in self._options] if self._phase == PREP else self._cands
+        if self._phase == PREP:
+            return [c[0] for c in self._options]
+        return self._cands if self._decision is None else self._decision.candidates
 
     # -- reset --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -283,15 +311,30 @@ class AntplanEnv(gymnasium.Env):
             raise AntplanError("reset option 'sequence': expected a non-negative integer")
         self._w = self._world(int(env_seed))
         self.env_seed, self.sequence = int(env_seed), int(sequence)
-        self.state, self._tasks = sequence_setup(self.config, self._w.env, self.sequence)
+        self.state, self._tasks = self._sequence_setup(self._w, self.sequence)
         self._t, self._steps, self._prep_steps = 0, 0, 0
         self.episode_cost, self.prep_cost = 0, 0
-        self._last_actions: tuple[Action, ...] = ()
+        self._last_actions: Any = ()
+        self._decision = None
         self._phase = PREP if self.prepare else TASK
         completed = self._begin_prep() if self.prepare else self._begin_task()
         self._step_start = self.state
         info = {"cost": 0, "completed": completed, **self._acted()}
         return self._obs(), self._info(info)
+
+    def _sequence_setup(self, w: _World, sequence: int) -> tuple[State, list[Task]]:
+        """:func:`antplan.experiments.evaluate.sequence_setup`'s start state and tasks, the same
+        draws from the same streams at less than half the cost: the two streams it uses, made as
+        ``SeedSequence.spawn`` makes them, and ``Generator.choice(p=...)``'s inverse-CDF draw on
+        the world's cached CDF (tests/gym/test_fast_path.py checks equality)."""
+        entropy = [int(self.config.seed), int(w.env.seed), int(sequence), _SEQUENCE_TAG]
+        r_state, r_tasks = (
+            np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=(i,))) for i in (0, 1)
+        )
+        start = w.env.random_state(r_state)
+        picks = w.cdf.searchsorted(r_tasks.random(self.config.length), side="right")
+        tasks = w.env.tasks
+        return start, [tasks[k][0] for k in picks.tolist()]
 
     # -- phases -------------------------------------------------------------------------------
     def _begin_prep(self) -> list[dict]:
@@ -321,28 +364,45 @@ class AntplanEnv(gymnasium.Env):
         completed at cost 0 in primitive mode. Returns those completions."""
         completed: list[dict] = []
         world = self._w.env
+        if self._decide is not None:
+            return self._begin_task_fast()
         while self._t < len(self._tasks):
             task = self._tasks[self._t]
             result = self.planner.solve(world, self.state, self._w.goals[task])
             if not result.solved:
                 raise AntplanError(f"environment {self.env_seed}: task '{task}' is unsolvable")
-            actions = _actions(result.actions)
-            self._myopic = (int(result.cost), actions)
             self._task_cost, self._steps = 0, 0
+            actions = _actions(result.actions)
+            self._myopic = _Plan(int(result.cost), actions, None)
             if self.mode == "primitive":
                 if not world.satisfies(self.state, self._w.goals[task]):
                     break
                 completed.append(self._complete(0))
                 continue
-            end = self._plan_end(self.state, actions)
-            self._myopic_end = end
+            end = self._myopic.end = self._plan_end(self.state, actions)
             cands = world.alternate_goal_states(self.state, task, actions, end, MAX_CANDIDATES)
             self.candidates_total = len(cands)
             self._cands = cands[: self.max_candidates]
-            self._costs = None
+            self._n_cands, self._costs = len(self._cands), None
             break
         self._refresh_mask()
         return completed
+
+    def _begin_task_fast(self) -> list[dict]:
+        """:meth:`_begin_task` in decision mode through the planner's one-call ``decide``."""
+        if self._t < len(self._tasks):
+            task = self._tasks[self._t]
+            d = self._decide(
+                self._w.env, self.state, task, self._w.goals[task], MAX_CANDIDATES,
+                self.max_candidates,
+            )  # fmt: skip
+            if d.cost < 0:
+                raise AntplanError(f"environment {self.env_seed}: task '{task}' is unsolvable")
+            self._myopic = self._decision = d
+            self._task_cost, self._steps = 0, 0
+            self.candidates_total, self._n_cands, self._costs = d.total, len(d.rows), None
+        self._refresh_mask()
+        return []
 
     def _complete(self, cost: int) -> dict:
         """Record the current task as done at ``cost``; move to the next."""
@@ -350,7 +410,7 @@ class AntplanEnv(gymnasium.Env):
             "index": self._t,
             "task": self._w.names[self._tasks[self._t]],
             "cost": cost,
-            "myopic_cost": self._myopic[0],
+            "myopic_cost": self._myopic.cost,
         }
         self._t += 1
         return done
@@ -383,7 +443,11 @@ class AntplanEnv(gymnasium.Env):
         task = self.task
         if task is None:
             return {"task_index": -1, "task": "", "myopic_cost": 0}
-        return {"task_index": self._t, "task": self._w.names[task], "myopic_cost": self._myopic[0]}
+        return {
+            "task_index": self._t,
+            "task": self._w.names[task],
+            "myopic_cost": self._myopic.cost,
+        }
 
     def _step_decision(self, a: int) -> tuple[int, dict]:
         if self._phase == PREP:
@@ -395,24 +459,28 @@ class AntplanEnv(gymnasium.Env):
             completed = self._end_prep() if done else self._begin_prep()
             return cost, {"cost": cost, "prep_cost": cost, "completed": completed}
         if a == 0:
-            (cost, actions), end = self._myopic, self._myopic_end
+            plan = self._myopic
+        elif self._decision is not None:
+            plan = self._decision.plan_to(a)
+            if plan.cost < 0:
+                raise AntplanError(f"environment {self.env_seed}: a candidate is unsolvable")
         else:
-            cost, actions, end = self._plan_to(self._cands[a])
-        self.state, self._last_actions = end, actions
-        n, total = len(self._cands), self.candidates_total
+            plan = self._plan_to(self._cands[a])
+        cost, self.state, self._last_actions = plan.cost, plan.end, plan
+        n, total = self._n_cands, self.candidates_total
         info = {"cost": cost, "chosen": a, "candidates": n, "candidates_total": total}
         info["completed"] = [self._complete(cost)]
         info["completed"] += self._begin_task()
         return cost, info
 
-    def _plan_to(self, candidate: State) -> tuple[int, tuple[Action, ...], State]:
+    def _plan_to(self, candidate: State) -> _Plan:
         """An optimal plan to ``candidate`` exactly, as A.P. executes it, and where it ends."""
         world = self._w.env
         result = self.planner.solve(world, self.state, world.state_goal(candidate))
         if not result.solved:
             raise AntplanError(f"environment {self.env_seed}: a candidate state is unsolvable")
         actions = _actions(result.actions)
-        return int(result.cost), actions, self._plan_end(self.state, actions)
+        return _Plan(int(result.cost), actions, self._plan_end(self.state, actions))
 
     def _plan_end(self, state: State, actions: tuple[Action, ...]) -> State:
         """Where a planner's plan ends: replayed and checked with ``validate``, else the
@@ -447,11 +515,20 @@ class AntplanEnv(gymnasium.Env):
 
     # -- observations -------------------------------------------------------------------------
     def _refresh_mask(self) -> None:
+        if self.mode == "decision":  # the first k actions: one shared, read-only array per k
+            k = 0
+            if self._t < len(self._tasks):
+                k = len(self._options) if self._phase == PREP else self._n_cands
+            mask = self._masks.get(k)
+            if mask is None:
+                mask = self._masks[k] = np.zeros(self.action_space.n, dtype=np.int8)
+                mask[:k] = 1
+                mask.flags.writeable = False
+            self._mask = mask
+            return
         mask = np.zeros(self.action_space.n, dtype=np.int8)
         if self._t >= len(self._tasks):
             pass
-        elif self.mode == "decision":
-            mask[: len(self.candidates)] = 1
         else:
             index = self._w.index
             mask[[index[tuple(x)] for x in self._w.env.applicable_actions(self.state)]] = 1
@@ -464,10 +541,14 @@ class AntplanEnv(gymnasium.Env):
         return self._mask.copy()
 
     def _obs(self) -> dict[str, Any]:
-        graph, self._w.graph = state_graph(
-            self.domain.graph, self._w.env, self.state, self.robot_node, self._w.graph
-        )
-        task = self.task
+        task, d = self.task, self._decision
+        fast = None if d is None or self.robot_node else d.graph(self.state)  # native graph
+        if fast is not None:
+            graph = GraphInstance(fast[0], fast[1], fast[2])
+        else:
+            graph, self._w.graph = state_graph(
+                self.domain.graph, self._w.env, self.state, self.robot_node, self._w.graph
+            )
         obs = {
             "graph": graph,
             "task": self._w.tokens[task].copy()
@@ -479,8 +560,12 @@ class AntplanEnv(gymnasium.Env):
         }
         if self.mode == "decision":
             n, width = int(self.action_space.n), self.max_state_width
-            cands = self.candidates if self._t < len(self._tasks) else []
-            obs["candidates"] = candidate_arrays(self._w.env, self.columns, cands, n, width)
+            if self._phase == TASK and self._decision is not None and self._t < len(self._tasks):
+                enc = self._decision.columns()
+                obs["candidates"] = pad_columns(self._w.env, self.columns, enc, n, width)
+            else:
+                cands = self.candidates if self._t < len(self._tasks) else []
+                obs["candidates"] = candidate_arrays(self._w.env, self.columns, cands, n, width)
             if self.candidate_costs:
                 obs["candidate_costs"] = self._candidate_costs()
         return obs
@@ -497,9 +582,9 @@ class AntplanEnv(gymnasium.Env):
             from antplan.anticipation.planners import exact_goal_costs
 
             world = self._w.env
-            goals = [world.state_goal(c) for c in self._cands[1:]]
+            goals = [world.state_goal(c) for c in self.candidates[1:]]
             rest = exact_goal_costs(world, self.state, goals, self.planner) if goals else []
-            self._costs = np.concatenate([[self._myopic[0]], rest]).astype(np.float32)
+            self._costs = np.concatenate([[self._myopic.cost], rest]).astype(np.float32)
         out[: len(self._costs)] = self._costs
         return out
 
@@ -510,7 +595,7 @@ class AntplanEnv(gymnasium.Env):
             env_seed=self.env_seed,
             sequence=self.sequence,
             next_task=self._w.names[task] if task is not None else "",
-            next_myopic_cost=self._myopic[0] if task is not None else 0,
+            next_myopic_cost=self._myopic.cost if task is not None else 0,
             episode_cost=self.episode_cost,
             episode_prep_cost=self.prep_cost,
             preparing=self._phase == PREP,
@@ -528,8 +613,9 @@ class AntplanEnv(gymnasium.Env):
         os.close(fd)
         try:
             title = f"environment {self.env_seed}: {self.task or 'done'}"
-            world, start = self._w.env, self._step_start
-            self.domain.render_png(path, world, start, self._last_actions, title)
+            world, start, actions = self._w.env, self._step_start, self._last_actions
+            actions = getattr(actions, "actions", actions)  # a plan: its (lazy) actions
+            self.domain.render_png(path, world, start, actions, title)
             image = matplotlib.image.imread(path)
         finally:
             os.unlink(path)

@@ -222,6 +222,124 @@ def solve_many_states(
     return cost_matrix(env, states, [goal], threads, robot)[:, 0]
 
 
+_TARGETS_KEY = "native.task_targets"
+_DECIDE_KEY = "native.decide"
+_GRAPH_KEY = "native.graph_layout"
+
+
+def task_targets(env: Env, task) -> np.ndarray:
+    """Per block the region ``task`` puts it in, or -1 (Alg. 1's restriction of the candidate
+    locations, as :func:`antplan.domains.blockworld.goals.alternate_goal_states`; cached)."""
+    cache = env.memo.setdefault(_TARGETS_KEY, {})
+    out = cache.get(task)
+    if out is None:
+        out = np.full(len(env.blocks), -1, dtype=np.int32)
+        for b, r in task.directives:
+            out[env.block(b)] = env.region(r)
+        cache[task] = out
+    return out
+
+
+class NativePlan:
+    """A native optimal plan from ``start``: ``cost``, the ``end`` state it reaches and its PDDL
+    ``actions``, expanded from the macro steps only when first asked for."""
+
+    __slots__ = ("env", "start", "cost", "macros", "end", "_actions")
+
+    def __init__(self, env: Env, start: State, result: tuple, max_nodes: int):
+        cost, macros, blocks, robot, held = result
+        if cost == -2:
+            raise AntplanError(f"native planner: search node limit ({max_nodes}) exceeded")
+        self.env, self.start, self.cost, self.macros = env, start, int(cost), macros
+        self.end = State(blocks, robot, held)
+        self._actions: tuple | None = None
+
+    @property
+    def solved(self) -> bool:
+        return self.cost >= 0
+
+    @property
+    def actions(self) -> tuple:
+        if self._actions is None:
+            self._actions = expand_macros(self.env, self.start, self.macros)
+        return self._actions
+
+
+class NativeDecision(NativePlan):
+    """One task's myopic plan and Alg. 1's G_tau from where it ends, in one native call (the
+    Gymnasium env's decision step): ``total`` candidates, the first ``keep`` of them as
+    ``rows`` (``(k, n_blocks + 1)`` int32: block locations, then the robot place) and as
+    :attr:`candidates`. Equal to ``env.alternate_goal_states`` of the plan (the capped case is
+    that very function); tests/gym/test_fast_path.py compares them step by step."""
+
+    __slots__ = ("total", "rows", "_cands", "_max_nodes", "_prob")
+
+    def __init__(self, env, state, task, goal, limit: int, keep: int, max_nodes: int):
+        tasks = env.memo.setdefault(_DECIDE_KEY, {})
+        compiled = tasks.get(task)
+        if compiled is None or (compiled[3] is not goal and compiled[3] != goal):
+            compiled = compile_env(env), compile_goal(env, goal), task_targets(env, task), goal
+            tasks[task] = compiled
+        prob, handle, targets, _ = compiled
+        if not isinstance(state, State):
+            raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+        try:
+            plan, total, capped, rows = prob.decide(
+                state.blocks, state.robot, state.held, handle, targets, limit, keep, max_nodes
+            )
+        except (ValueError, TypeError) as exc:
+            env.check_state(state)  # the friendlier message, with block names
+            raise AntplanError(f"state: {exc}") from None
+        super().__init__(env, state, plan, max_nodes)
+        self._max_nodes, self._cands, self._prob = max_nodes, None, prob
+        if capped:  # G_tau is sampled (goals.py): the reference function itself
+            cands = env.alternate_goal_states(state, task, self.actions, self.end, limit)
+            total, self._cands = len(cands), cands[:keep]
+            enc = env.encode_states(self._cands)
+            rows = np.column_stack([enc["blocks"], enc["robot"]]).astype(np.int32)
+        self.total, self.rows = int(total), rows
+
+    @property
+    def candidates(self) -> list[State]:
+        """The first ``keep`` candidate states (the plan's end state first)."""
+        if self._cands is None:
+            nb = len(self.env.blocks)
+            rest = [State(tuple(r[:nb]), r[nb]) for r in self.rows[1:].tolist()]
+            self._cands = [self.end, *rest]
+        return self._cands
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """``env.encode_states(self.candidates)`` straight from the rows."""
+        nb = len(self.env.blocks)
+        return {"blocks": self.rows[:, :nb], "robot": self.rows[:, nb]}
+
+    def graph(self, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``state``'s GNN graph (a state of this env) without a robot node, ``(x, kinds,
+        links)`` as :func:`antplan.domains.blockworld.graph.single_state_graph` builds it
+        (kinds 0 for its static links, then 1), in one native call; None if a block is held."""
+        if state.held >= 0 or not self.env.blocks:
+            return None
+        lay = self.env.memo.get(_GRAPH_KEY)
+        if lay is None:
+            from antplan.domains.blockworld.graph import _XY, _layout
+
+            g = _layout(self.env, False)
+            links = np.ascontiguousarray(g.static_edges.T, dtype=np.int64)
+            xy = np.ascontiguousarray(g.place_xy, dtype=np.float32)
+            x = np.ascontiguousarray(g.x_static, dtype=np.float32)
+            lay = (x, xy, links, g.first_location, g.first_block, _XY.start)
+            self.env.memo[_GRAPH_KEY] = lay
+        return _native.state_graph(*lay, state.blocks)
+
+    def plan_to(self, i: int) -> NativePlan:
+        """An optimal plan from the start state to candidate ``i`` exactly (the plan A.P.
+        executes: the goal ``env.state_goal(candidate)``), and where it ends."""
+        s = self.start
+        target = self.rows[i, : len(s.blocks)]  # a row of a C-contiguous array: contiguous
+        result = self._prob.solve_to(s.blocks, s.robot, s.held, target, self._max_nodes)
+        return NativePlan(self.env, s, result, self._max_nodes)
+
+
 class NativePlanner:
     """The C++ exact planner behind the :class:`~antplan.core.types.Planner` protocol."""
 
@@ -275,6 +393,11 @@ class NativePlanner:
     def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
         """Optimal costs of ``goals`` from ``state``, int64 (-1 where unsolvable)."""
         return solve_many_tasks(env, state, goals)
+
+    def decide(self, env: Env, state: State, task, goal: Goal, limit: int, keep: int):
+        """The myopic plan of ``task`` (goal ``goal``) and its first ``keep`` Alg. 1 candidates
+        (at most ``limit``) in one native call: a :class:`NativeDecision`."""
+        return NativeDecision(env, state, task, goal, limit, keep, self.max_nodes)
 
     cost_matrix = staticmethod(cost_matrix)
     solve_many_states = staticmethod(solve_many_states)
