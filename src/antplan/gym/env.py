@@ -82,6 +82,13 @@ class _Plan:
         self.cost, self.actions, self.end = cost, actions, end
 
 
+def _check_positive(**options: Any) -> None:
+    """Each option must be a positive integer (one-line error naming the first that is not)."""
+    for name, value in options.items():
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise AntplanError(f"option '{name}': expected a positive integer, got {value!r}")
+
+
 def _actions(actions) -> tuple[Action, ...]:
     """A plan as a tuple of tuples (planners may return lists)."""
     if type(actions) is tuple and (not actions or type(actions[0]) is tuple):
@@ -152,17 +159,15 @@ class AntplanEnv(gymnasium.Env):
             raise AntplanError(f"option 'mode': expected one of {', '.join(MODES)}, got {mode!r}")
         if render_mode not in (None, "rgb_array"):
             raise AntplanError(f"option 'render_mode': expected rgb_array, got {render_mode!r}")
-        for name, value in (
-            ("max_prep_steps", max_prep_steps),
-            ("max_candidates", max_candidates),
-            ("max_actions", max_actions),
-            ("max_task_steps", max_task_steps),
-            ("max_goal_atoms", max_goal_atoms),
-            ("max_arity", max_arity),
-            ("max_state_width", max_state_width),
-        ):
-            if not isinstance(value, int) or value < 1:
-                raise AntplanError(f"option '{name}': expected a positive integer, got {value!r}")
+        _check_positive(
+            max_prep_steps=max_prep_steps,
+            max_candidates=max_candidates,
+            max_actions=max_actions,
+            max_task_steps=max_task_steps,
+            max_goal_atoms=max_goal_atoms,
+            max_arity=max_arity,
+            max_state_width=max_state_width,
+        )
         self.domain = get_domain(domain)
         self.mode, self.render_mode = mode, render_mode
         self.prepare, self.max_prep_steps = bool(prepare), max_prep_steps
