@@ -21,6 +21,7 @@ import importlib.util
 import json
 import os
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -54,18 +55,29 @@ def _link_native(lib: Path | None) -> None:
         target.symlink_to(lib)
 
 
+def _read_meta(meta: Path) -> dict:
+    """A .meta file's verdicts (a running mutmut may be rewriting it: read it again)."""
+    for _ in range(20):
+        try:
+            return json.loads(meta.read_text())["exit_code_by_key"]
+        except (json.JSONDecodeError, KeyError):
+            time.sleep(0.1)
+    raise SystemExit(f"{meta}: unreadable")
+
+
 def score(out: Path) -> dict:
     """Count the verdicts mutmut stored in mutants/**/*.meta; write them to ``out``."""
     from mutmut.stats import status_by_exit_code
 
-    files, survivors, totals = {}, [], Counter()
+    files, survivors, untested, totals = {}, [], [], Counter()
     for meta in sorted(MUTANTS.rglob("*.py.meta")):
-        codes = json.loads(meta.read_text())["exit_code_by_key"]
+        codes = _read_meta(meta)
         counts = Counter(status_by_exit_code[c] for c in codes.values())
         rel = str(meta.relative_to(MUTANTS))[: -len(".meta")]
         files[rel] = dict(counts)
         totals.update(counts)
         survivors += sorted(k for k, c in codes.items() if status_by_exit_code[c] == "survived")
+        untested += sorted(k for k, c in codes.items() if status_by_exit_code[c] == "no tests")
     killed = sum(totals[k] for k in KILLED)
     tested = killed + totals["survived"]
     doc = {
@@ -79,6 +91,7 @@ def score(out: Path) -> dict:
         "by_status": dict(totals),
         "by_file": files,
         "survivors": survivors,
+        "without_tests": untested,
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(doc, indent=1) + "\n")

@@ -45,10 +45,24 @@ def test_library_resume_without_manifest_is_refused_naming_the_field(made, tmp_p
     (folder / "manifest.json").unlink()  # only the shards say how they were made
     before = files(folder)
     cfg = dg.DatagenConfig(range(0, 2), 3, FAST, get_domain("blockworld").config_from_json(world))
-    with pytest.raises(AntplanError, match=rf"world\.{field} is .*this run needs"):
+    with pytest.raises(
+        AntplanError,
+        match=rf"world\.{field} is .*this run needs .*; use another output folder, or "
+        r"force=True to replace it$",
+    ):
         dg.run_datagen(cfg, folder, workers=1)
     assert files(folder) == before
     # the same world resumes: nothing to make, same shards
     dg.run_datagen(dg.DatagenConfig(range(0, 2), 3, FAST), folder, workers=1)
     shards = {k: v for k, v in files(folder).items() if k.startswith("shards/")}
     assert shards == {k: v for k, v in before.items() if k.startswith("shards/")}
+
+
+def test_a_world_that_is_not_an_object_is_named_not_recursed_into():
+    assert (
+        dg._mismatch({"world": "x"}, {"world": {"a": 1}}) == "world is 'x', this run needs {'a': 1}"
+    )
+    assert dg._mismatch({"world": {"a": 1}}, {"world": 2}) == "world is {'a': 1}, this run needs 2"
+    assert (
+        dg._mismatch({"world": {"a": 1}}, {"world": {"a": 2}}) == "world.a is 1, this run needs 2"
+    )

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.planners import POLICY_NAMES, make_planner
+from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
 from antplan.experiments import evaluate as ev
 from antplan.planning import get_planner
@@ -115,3 +116,36 @@ def test_one_preparation_per_estimator_is_shared_and_timed(env):
     assert runs["oracle-prep"].preparation is not runs["prep-myopic"].preparation
     for run in runs.values():
         assert 0 < run.prep_seconds <= wall
+
+
+class Lying:
+    """Myopic, but reporting a wrong cost or a wrong end state."""
+
+    def __init__(self, what):
+        self.inner, self.what = make_planner("myopic", None, get_planner(CFG.backend)), what
+        self.name, self.prepare = "liar", None
+
+    def __call__(self, env, state, task):
+        import dataclasses
+
+        d = self.inner(env, state, task)
+        if self.what == "cost":
+            return dataclasses.replace(d, cost=d.cost + 1)
+        return dataclasses.replace(d, end_state=state)
+
+
+@pytest.mark.parametrize("what", ["cost", "end"])
+def test_a_policy_that_misreports_its_plan_is_refused(env, what):
+    start, tasks = ev.sequence_setup(CFG, env, 0)
+    with pytest.raises(AntplanError, match=r"^environment 20000: policy liar reported cost"):
+        ev.run_sequence(env, Lying(what), start, tasks, None)
+
+
+def test_decision_times_lie_within_the_wall_time(env):
+    import time
+
+    start, tasks = ev.sequence_setup(CFG, env, 0)
+    t0 = time.perf_counter()
+    run = ev.run_sequence(env, policies(["ap"])["ap"], start, tasks, None)
+    wall = time.perf_counter() - t0
+    assert len(run.seconds) == CFG.length and all(0 < s <= wall for s in run.seconds)

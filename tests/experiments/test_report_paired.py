@@ -30,13 +30,13 @@ def varied(seed=7, n_envs=5):
     return costs, prep
 
 
-def slow_replicates(costs, prep):
+def slow_replicates(costs, prep, sequence_level=False):
     """{(policy, quantity): (N_BOOT,) replicate sums}, by explicit loops over the report's draws
     (same generator, same chunks): slot j of a replicate takes environment groups[b, j] and
     then that many of its sequences, units[b, j, m]."""
     keys = sorted(costs["myopic"])
     envs = sorted({e for e, _ in keys})
-    per_env = [[k for k in keys if k[0] == e] for e in envs]
+    per_env = [keys] if sequence_level else [[k for k in keys if k[0] == e] for e in envs]
     sizes = np.array([len(g) for g in per_env])
     half = 2  # 4 tasks: the last half is indices 2 and 3
 
@@ -74,11 +74,11 @@ def interval(x):
 @pytest.fixture(scope="module")
 def case():
     costs, prep = varied()
-    return summarise(_rows(costs, prep)), slow_replicates(costs, prep)
+    return summarise(_rows(costs, prep)), slow_replicates(costs, prep), costs, prep
 
 
 def test_oracle_fraction_interval_is_paired(case):
-    summary, rep = case
+    summary, rep, costs, prep = case
     m, a, o = (rep[(p, "cost")] for p in ("myopic", "ap", "oracle-ap"))
     frac = summary["oracle_fraction"]
     paired = interval((m - a) / (m - o))
@@ -90,7 +90,7 @@ def test_oracle_fraction_interval_is_paired(case):
 
 
 def test_improvement_net_late_and_cost_intervals_equal_the_slow_loop(case):
-    summary, rep = case
+    summary, rep, costs, prep = case
     by = _by(summary)
     m = rep[("myopic", "cost")]
     for p in ("ap", "prep-ap"):
@@ -105,3 +105,22 @@ def test_improvement_net_late_and_cost_intervals_equal_the_slow_loop(case):
             assert (e[f"{key}_lo"], e[f"{key}_hi"]) == pytest.approx((lo, hi), rel=1e-9), key
     lo, hi = interval(m / rep[("myopic", "tasks")])
     assert (by["myopic"]["avg_cost_lo"], by["myopic"]["avg_cost_hi"]) == pytest.approx((lo, hi))
+
+
+def test_oracle_fraction_record_by_hand(case):
+    """Every field of the oracle-fraction record: counts, per-task averages over the common
+    sequences, the point fraction and the sequence-level interval (its own slow loop)."""
+    summary, _, costs, prep = case
+    frac = summary["oracle_fraction"]
+    keys = sorted(costs["myopic"])
+    tasks = sum(len(costs["myopic"][k]) for k in keys)
+    total = {p: sum(sum(costs[p][k]) for k in keys) for p in ("myopic", "ap", "oracle-ap")}
+    assert (frac["environments"], frac["sequences"]) == (5, len(keys))
+    assert frac["myopic"] == pytest.approx(total["myopic"] / tasks)
+    assert frac["ap"] == pytest.approx(total["ap"] / tasks)
+    assert frac["oracle_ap"] == pytest.approx(total["oracle-ap"] / tasks)
+    gain = (total["myopic"] - total["ap"]) / (total["myopic"] - total["oracle-ap"])
+    assert frac["fraction"] == pytest.approx(gain)
+    seq = slow_replicates(costs, prep, sequence_level=True)
+    m, a, o = (seq[(p, "cost")] for p in ("myopic", "ap", "oracle-ap"))
+    assert (frac["seq_lo"], frac["seq_hi"]) == pytest.approx(interval((m - a) / (m - o)))

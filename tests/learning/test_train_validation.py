@@ -83,3 +83,22 @@ def test_training_loss_is_the_mae(tiny_data, tmp_path):
     mse = ck.target_scale * np.square((pred - y) / ck.target_scale).mean()
     assert abs(mse - mae) > 0.05 * mae
     assert float(rows[0]["train_mae"]) == pytest.approx(mae, rel=1e-4)
+
+
+def test_ties_keep_the_earliest_epoch():
+    import torch
+
+    from antplan.learning.model import AntModel, ModelConfig
+    from antplan.learning.train import _Best
+
+    models = []
+    for seed in (0, 1, 2):
+        torch.manual_seed(seed)
+        models.append(AntModel(ModelConfig(in_features=4, hidden=3)))
+    best = _Best()
+    best.offer(1, 0.5, models[0])
+    best.offer(2, 0.5, models[1])  # a tie: the earlier epoch stays
+    best.offer(3, float("nan"), models[2])  # not finite: never kept
+    target = AntModel(ModelConfig(in_features=4, hidden=3))
+    assert best.restore(target) == 1
+    assert all(torch.equal(v, models[0].state_dict()[k]) for k, v in target.state_dict().items())
