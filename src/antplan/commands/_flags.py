@@ -114,12 +114,6 @@ def world_config(args: argparse.Namespace, domain):
     return load_with(args.config, domain.config_from_json) if args.config else None
 
 
-MAX_SEED = 2**63 - 1
-"""Largest seed an option takes (seeds are int64 in shards and random streams)."""
-MAX_ENVS = 1_000_000
-"""Most environments one ``--envs START:STOP`` may name: the up-front checks visit every seed,
-and a million environments is already weeks of work at the paper's sizes."""
-MAX_WORKERS = 1024
 MAX_STATES = 100_000
 """Most ``--states`` per environment (a labelled state is a Python object and a row of task
 costs in memory while its environment is labelled: ten billion would need terabytes)."""
@@ -142,26 +136,20 @@ def bounded(value, flag: str, lo, hi, why: str = ""):
 
 
 def seeds_arg(text: str) -> range:
-    """The seeds of ``--envs START:STOP``, at most :data:`MAX_ENVS` of them and every seed
-    at most :data:`MAX_SEED` (checked before anything is created)."""
+    """The seeds of ``--envs START:STOP`` (checked by the library's ``parse_range``, before
+    anything is created), with errors naming the flag."""
     from antplan.experiments.datagen import parse_range
 
     with cli_errors():
-        seeds = parse_range(text)
-    if seeds.stop - 1 > MAX_SEED:
-        raise AntplanError(f"--envs '{text}': seeds must be below 2^63")
-    if len(seeds) > MAX_ENVS:
-        raise AntplanError(
-            f"--envs '{text}': {len(seeds):,} environments; at most {MAX_ENVS:,} in one run "
-            "(split the range into several runs)"
-        )
-    return seeds
+        return parse_range(text)
 
 
 def check_workers_arg(workers: int | None) -> None:
-    """``--workers N``: None (the default) or 1 to :data:`MAX_WORKERS`."""
-    if workers is not None:
-        bounded(workers, "--workers", 1, MAX_WORKERS)
+    """``--workers N``: the library's check, before any work, with errors naming the flag."""
+    from antplan.experiments.execution import check_workers
+
+    with cli_errors():
+        check_workers(workers)
 
 
 SCHEDULER_TIMEOUT = 10.0

@@ -153,9 +153,9 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from antplan.anticipation.cost import draw_tasks
-    from antplan.commands._flags import MAX_SEED, bounded
+    from antplan.commands._flags import bounded
     from antplan.core.errors import AntplanError
-    from antplan.core.io import _UMASK
+    from antplan.core.io import _UMASK, MAX_SEED
     from antplan.domains import get_domain
     from antplan.planning import get_planner
 

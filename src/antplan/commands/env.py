@@ -92,8 +92,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_new(args: argparse.Namespace) -> int:
-    from antplan.commands._flags import MAX_SEED, bounded, domain_arg, world_config
-    from antplan.core.io import check_output_file, write_json_atomic
+    from antplan.commands._flags import bounded, domain_arg, world_config
+    from antplan.core.io import MAX_SEED, check_output_file, write_json_atomic
 
     domain = domain_arg(args.domain)
     bounded(args.seed, "--seed", 0, MAX_SEED)

@@ -164,7 +164,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _check_numbers(args: argparse.Namespace) -> None:
     """Every numeric option within its range (before anything is created)."""
-    from antplan.commands._flags import MAX_ENVS, MAX_SEED, MEMORY, bounded, check_workers_arg
+    from antplan.commands._flags import MEMORY, bounded, check_workers_arg
+    from antplan.core.io import MAX_SEED
+    from antplan.experiments.datagen import MAX_ENVS
 
     bounded(args.sequences, "--sequences", 1, 100_000, MEMORY)
     bounded(args.length, "--length", 1, 10_000, MEMORY)

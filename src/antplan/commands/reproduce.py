@@ -77,7 +77,6 @@ def _check_outputs(out: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from antplan.commands._flags import (
-        MAX_SEED,
         bounded,
         check_scheduler,
         check_workers_arg,
@@ -86,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
         world_config,
     )
     from antplan.commands._parallel import ShardBars
+    from antplan.core.io import MAX_SEED
     from antplan.experiments.reproduce import SCALES, reproduce
 
     domain = domain_arg(args.domain)

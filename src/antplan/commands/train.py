@@ -103,8 +103,8 @@ def _check_args(args: argparse.Namespace) -> None:
     """Every numeric option in range and every output writable, before any data is read."""
     from pathlib import Path
 
-    from antplan.commands._flags import MAX_SEED, bounded
-    from antplan.core.io import check_output_file, check_output_folder
+    from antplan.commands._flags import bounded
+    from antplan.core.io import MAX_SEED, check_output_file, check_output_folder
 
     bounded(args.epochs, "--epochs", 1, 100_000)
     bounded(args.batch_size, "--batch-size", 1, 1 << 16)

@@ -151,6 +151,8 @@ def write_json_atomic(path: str | os.PathLike, obj: Any) -> None:
     write_text_atomic(path, json_text(obj, path))
 
 
+MAX_SEED = 2**63 - 1
+"""Largest seed anything takes (seeds are int64 in shards and random streams)."""
 MAX_JSON_BYTES = 512 * 1024 * 1024
 """Largest JSON input read (a bigger file is refused rather than filling the memory)."""
 

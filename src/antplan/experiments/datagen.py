@@ -27,7 +27,7 @@ from antplan import __version__
 from antplan.anticipation import labels
 from antplan.anticipation.states import STATE_SOURCES, states_to_label
 from antplan.core.errors import AntplanError, first_line, plural
-from antplan.core.io import SHARDS, atomic_path, shard_path
+from antplan.core.io import MAX_SEED, SHARDS, atomic_path, shard_path
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 from antplan.experiments.execution import (
     ConfigError,
@@ -52,8 +52,14 @@ _RANGE = re.compile(r"^\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
 _TEMP = re.compile(r"^\..+\.tmp$")
 
 
+MAX_ENVS = 1_000_000
+"""Most environments one seed range may name: the up-front checks visit every seed, and a
+million environments is already weeks of work at the paper's sizes."""
+
+
 def parse_range(text: str) -> range:
-    """Parse ``START:STOP`` (STOP exclusive, 0 <= START < STOP) into a range of seeds."""
+    """Parse ``START:STOP`` (STOP exclusive, 0 <= START < STOP, STOP - 1 <= MAX_SEED, at most
+    :data:`MAX_ENVS` seeds) into a range of seeds."""
     m = _RANGE.match(text or "")
     value = f"'{text}'"
     if not m:
@@ -63,6 +69,15 @@ def parse_range(text: str) -> range:
         raise ConfigError("envs", value, "seeds must be non-negative")
     if stop <= start:
         raise ConfigError("envs", value, "STOP must be greater than START (STOP is exclusive)")
+    if stop - 1 > MAX_SEED:
+        raise ConfigError("envs", value, "seeds must be below 2^63")
+    if stop - start > MAX_ENVS:
+        raise ConfigError(
+            "envs",
+            value,
+            f"{stop - start:,} environments; at most {MAX_ENVS:,} in one run "
+            "(split the range into several runs)",
+        )
     return range(start, stop)
 
 

@@ -78,10 +78,16 @@ class MachineryError(AntplanError):
     """The execution machinery failed (not the work): a worker process or the scheduler."""
 
 
+MAX_WORKERS = 1024
+"""Most local worker processes a run may ask for."""
+
+
 def check_workers(workers: int | None) -> None:
-    """Reject a worker count below one (None means the default)."""
+    """Reject a worker count below one or above :data:`MAX_WORKERS` (None means the default)."""
     if workers is not None and workers < 1:
         raise ConfigError("workers", workers, "expected a positive number")
+    if workers is not None and workers > MAX_WORKERS:
+        raise ConfigError("workers", workers, f"expected at most {MAX_WORKERS:,}")
 
 
 def default_workers() -> int:

@@ -17,7 +17,7 @@ import numpy as np
 
 from antplan.core.domain import Column, Waypoint
 from antplan.core.errors import AntplanError
-from antplan.core.io import Fields
+from antplan.core.io import MAX_SEED, Fields
 from antplan.core.types import Action, Atom, Goal, InvalidAction
 from antplan.domains.blockworld.config import RGBA, WorldConfig
 from antplan.domains.blockworld.motion import MAX_MOVE_COST
@@ -28,8 +28,6 @@ STATE_SCHEMA, STATE_VERSION = "antplan.blockworld.state", 1
 _STATE_TAG = 0x5747E5
 """Mixed into the seed of :meth:`Env.sample_states` (keeps its stream apart from others)."""
 _GOAL_SPECS, _MAX_GOAL_SPECS = "blockworld.goal_specs", 20_000
-MAX_SEED = 2**63 - 1
-"""Largest environment seed (seeds are int64 in shards and graphs)."""
 MAX_LOCATIONS = 60
 """Most locations an environment may have (the native planner's location sets are 64-bit)."""
 MAX_COORD = 1e9
