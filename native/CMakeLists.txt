@@ -16,3 +16,7 @@ find_package(nanobind CONFIG REQUIRED)
 nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp)
 target_compile_options(_native PRIVATE -O3)
 install(TARGETS _native LIBRARY DESTINATION antplan)
+
+nanobind_add_module(_restaurant NB_STATIC restaurant_binding.cpp restaurant.cpp)
+target_compile_options(_restaurant PRIVATE -O3)
+install(TARGETS _restaurant LIBRARY DESTINATION antplan)

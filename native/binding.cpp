@@ -202,6 +202,67 @@ nb::tuple solve_to(const PyProblem& self, std::vector<int32_t> blocks, int robot
   return plan_and_end(self, blocks, robot, held, g, max_nodes, r, moving);
 }
 
+//! The search heuristic of every state for every goal: admissible lower bounds of `costs`,
+//! shape (states, goals), int64 (no search).
+nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> lower_bounds(const PyProblem& self, I32Mat blocks,
+                                                          I32Vec robot, I32Vec held,
+                                                          std::vector<const PyGoal*> goals) {
+  const size_t N = blocks.shape(0), n = blocks.shape(1), T = goals.size();
+  if (robot.shape(0) != N || held.shape(0) != N)
+    throw std::invalid_argument("blocks, robot and held must have one row per state");
+  if (int(n) != self.p.n_blocks) throw std::invalid_argument("blocks: wrong number of columns");
+  for (const PyGoal* g : goals) check_goal_owner(self, g);
+  const int32_t *B = blocks.data(), *R = robot.data(), *H = held.data();
+  for (size_t i = 0; i < N; ++i) {
+    const std::string err = antplan::check_state(self.p, B + i * n, int(n), R[i], H[i]);
+    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
+  }
+  auto* data = new int64_t[N * T > 0 ? N * T : 1];
+  for (size_t i = 0; i < N; ++i)
+    for (size_t j = 0; j < T; ++j)
+      data[i * T + j] = antplan::lower_bound(self.p, goals[j]->g, B + i * n, R[i], H[i]);
+  nb::capsule owner(data, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
+}
+
+//! solve_to for many exact placements from one state, costs and ends only: (costs (N,) int64,
+//! ends (N, n_blocks + 2) int32: end blocks, robot, held); an unsolved row ends at the start.
+nb::tuple solve_to_many(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
+                        I32Mat targets, int64_t max_nodes) {
+  const int n = self.p.n_blocks;
+  const size_t N = targets.shape(0);
+  if (int(targets.shape(1)) != n) throw std::invalid_argument("targets: one column per block");
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const std::string err = antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  const std::vector<int32_t> none(size_t(n), -1);
+  std::vector<antplan::CompiledGoal> goals;
+  goals.reserve(N);
+  for (size_t i = 0; i < N; ++i)
+    goals.emplace_back(self.p, none.data(), targets.data() + i * n, n, false);
+  auto* cost = new int64_t[N > 0 ? N : 1];
+  const size_t w = size_t(n) + 2;
+  auto* ends = new int32_t[N * w > 0 ? N * w : 1];
+  {
+    nb::gil_scoped_release release;
+    for (size_t i = 0; i < N; ++i) {
+      const antplan::Result r =
+          antplan::solve(self.p, goals[i], blocks.data(), robot, held, true, max_nodes);
+      std::vector<int32_t> b = blocks;
+      int rb = robot, hd = held;
+      if (r.cost >= 0) antplan::macro_end(self.p, b, rb, hd, r.macros);
+      cost[i] = r.cost;
+      std::copy(b.begin(), b.end(), ends + i * w);
+      ends[i * w + n] = rb;
+      ends[i * w + n + 1] = hd;
+    }
+  }
+  nb::capsule oc(cost, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  nb::capsule oe(ends, [](void* q) noexcept { delete[] static_cast<int32_t*>(q); });
+  return nb::make_tuple(nb::ndarray<nb::numpy, int64_t, nb::ndim<1>>(cost, {N}, oc),
+                        nb::ndarray<nb::numpy, int32_t, nb::ndim<2>>(ends, {N, w}, oe));
+}
+
 using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 //! One hand-empty state's GNN graph from its environment's layout (graph.single_state_graph's
@@ -297,5 +358,11 @@ NB_MODULE(_native, m) {
       .def("solve_to", &solve_to, "blocks"_a, "robot"_a, "held"_a, "target"_a,
            "max_nodes"_a = kDefaultMaxNodes,
            "Optimal plan to the exact placement `target` (per block a location, -1 = free):\n"
-           "(cost, macros, end_blocks, end_robot, end_held).");
+           "(cost, macros, end_blocks, end_robot, end_held).")
+      .def("lower_bounds", &lower_bounds, "blocks"_a, "robot"_a, "held"_a, "goals"_a,
+           "Admissible lower bounds of `costs` (the search heuristic), (states, goals) int64.")
+      .def("solve_to_many", &solve_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Optimal plans to many exact placements (rows of `targets`), costs and ends only:\n"
+           "(costs (N,) int64, ends (N, n_blocks + 2) int32: blocks, robot, held).");
 }

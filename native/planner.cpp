@@ -591,6 +591,23 @@ Result solve(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int
                               std::to_string(bits) + " bits, at most 128)");
 }
 
+int64_t lower_bound(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int robot,
+                    int held) {
+  if (held >= 0) return 0;  // the heuristic reads hand-empty states only
+  SState s{};
+  s.robot = robot;
+  s.ng = 0;
+  for (int b = 0; b < p.n_blocks; ++b) {
+    const int gi = g.goal_index[b];
+    if (blocks[b] < 0) return 0;
+    if (gi >= 0)
+      s.pos[gi] = uint8_t(blocks[b]);
+    else
+      s.ng |= uint64_t(1) << blocks[b];
+  }
+  return Heuristic{p, g}(s);
+}
+
 std::vector<int> macro_end(const Problem& p, std::vector<int32_t>& blocks, int& robot, int& held,
                            const std::vector<Macro>& macros) {
   int where[kMaxLocations + 1];

@@ -76,6 +76,11 @@ std::string check_state(const Problem& p, const int32_t* blocks, int n, int robo
 Result solve(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int robot, int held,
              bool want_plan, int64_t max_nodes);
 
+//! An admissible lower bound of the optimal cost from a valid state to the goal: the search's
+//! heuristic at the state (0 if a block is held). Cheap: no search.
+int64_t lower_bound(const Problem& p, const CompiledGoal& g, const int32_t* blocks, int robot,
+                    int held);
+
 //! Where a macro plan ends from a state (blocks, robot, held updated in place), and the blocks it
 //! picks ordered by their last placement (goals.manipulated_blocks of the expanded plan).
 //! Throws std::invalid_argument if a macro picks from an empty location or places on a full one.

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -20,7 +21,18 @@ from antplan import __version__
 from antplan.core.errors import AntplanError
 
 #: Sub-command modules in the order ``antplan --help`` lists them (data flows top to bottom).
-COMMANDS = ("env", "tasks", "plan", "demo", "datagen", "train", "evaluate", "report", "reproduce")
+COMMANDS = (
+    "env",
+    "tasks",
+    "plan",
+    "demo",
+    "datagen",
+    "train",
+    "evaluate",
+    "report",
+    "reproduce",
+    "ablation",
+)
 
 EPILOG = """examples:
   antplan env new --seed 0 -o env.json
@@ -32,6 +44,7 @@ EPILOG = """examples:
   antplan evaluate --model model.pt --envs 20000:20032 -o results/
   antplan report results/ -o report/
   antplan reproduce --scale small           # all of the above at small sizes (budget 5 min)
+  antplan ablation --scale small -o runs/ablation   # gain over cost_scale x candidate sets
 run 'antplan COMMAND --help' for the options and an example of each command."""
 
 
@@ -108,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("antplan: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `antplan tasks env.json | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.planners import (
+    ALL_POLICIES,
     MAX_CANDIDATES,
     POLICY_NAMES,
     Anticipatory,
@@ -57,4 +58,4 @@ def test_each_policy_is_built_as_documented(name):
 def test_an_unknown_name_lists_the_known_ones():
     with pytest.raises(AntplanError) as err:
         make_planner("bogus", est)
-    assert str(err.value) == f"unknown planner 'bogus' (known: {', '.join(POLICY_NAMES)})"
+    assert str(err.value) == f"unknown planner 'bogus' (known: {', '.join(ALL_POLICIES)})"

@@ -9,7 +9,6 @@ from antplan.anticipation.cost import anticipatory_cost
 from antplan.anticipation.planners import (
     LEARNED,
     ORACLES,
-    POLICY_NAMES,
     Anticipatory,
     exact_estimator,
     exact_goal_costs,
@@ -141,11 +140,12 @@ def test_capability_dispatch_gives_the_same_goal_costs_and_exact_v_ap(envs):
 
 
 def test_policy_names_and_which_need_a_model():
+    from antplan.anticipation.planners import ALL_POLICIES
     from antplan.core.errors import AntplanError
 
-    assert set(ORACLES) | set(LEARNED) | {"myopic"} == set(POLICY_NAMES)
+    assert set(ORACLES) | set(LEARNED) | {"myopic"} == set(ALL_POLICIES)
     p = _planner()
-    for name in POLICY_NAMES:
+    for name in ALL_POLICIES:
         if name in LEARNED:
             with pytest.raises(AntplanError, match="needs a learned estimator"):
                 make_planner(name, None, p)

@@ -441,7 +441,7 @@ def test_unknown_domain_is_one_line(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["datagen", "--envs", "0:2", "--domain", "kitchen", "-o", str(out)]) == 2
     line = one_line_error(capsys)
-    assert "--domain kitchen: unknown domain (known: blockworld)" in line
+    assert "--domain kitchen: unknown domain (known: blockworld, restaurant)" in line
     assert not out.exists()
 
 

@@ -144,12 +144,12 @@ def test_unknown_domain_in_a_checkpoint_is_a_one_line_error(tmp_path):
     ]
     assert data["feature_schema_version"] == get_domain("blockworld").graph.feature_schema_version
     assert Estimator.load(path).domain == "blockworld"
-    data["domain"] = "restaurant"
+    data["domain"] = "kitchen"
     torch.save(data, path)
     with pytest.raises(AntplanError) as e:
         Estimator.load(path)
     msg = str(e.value)
-    assert "\n" not in msg and "m.pt" in msg and "unknown domain 'restaurant'" in msg
+    assert "\n" not in msg and "m.pt" in msg and "unknown domain 'kitchen'" in msg
     del data["domain"]
     torch.save(data, path)
     with pytest.raises(AntplanError, match="'domain'"):

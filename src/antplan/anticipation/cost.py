@@ -77,3 +77,26 @@ def anticipatory_cost(
 ) -> np.ndarray:
     """V_AP(s) = sum_tau P(tau) V*_tau(s) for every state (Eq. 3): float64 (N,)."""
     return expected_cost(env, task_costs(env, states, planner))
+
+
+MIXES = ("ptau", "family")
+"""How :func:`draw_sequence` draws a sequence's tasks."""
+
+
+def draw_sequence(env: Env, rng: np.random.Generator, n: int, mix: str = "ptau") -> np.ndarray:
+    """``n`` task indices of one evaluation sequence: int64 (n,).
+
+    ``mix="ptau"``: i.i.d. from P(tau) (:func:`draw_tasks`, the paper's; the same draws).
+    ``mix="family"``: the domain's own mix, ``env.sequence_tasks(rng, n)`` (the restaurant:
+    the follow-up's 20 service, 3 solid, 5 cleaning, 3 clear, 9 organising per 40, shuffled);
+    a domain without one (no method, or it returns None) gets a one-line error.
+    """
+    if mix == "ptau":
+        return draw_tasks(env, rng, n)
+    if mix != "family":
+        raise AntplanError(f"task mix '{mix}': expected one of {', '.join(MIXES)}")
+    method = getattr(env, "sequence_tasks", None)
+    drawn = method(rng, n) if method is not None else None
+    if drawn is None:
+        raise AntplanError(f"task mix 'family': the {env.domain} domain has no family mix")
+    return np.asarray(drawn, dtype=np.int64)

@@ -199,9 +199,11 @@ def write_shard(
     states: Sequence[State],
     task_costs: np.ndarray,
     meta: dict[str, Any] | None = None,
+    values: np.ndarray | None = None,
 ) -> str:
     """Write the shard of ``env`` atomically and certify it (return its sha256); V_AP is
-    computed here as ``task_costs @ P`` (Eq. 3).
+    computed here as ``task_costs @ P`` (Eq. 3) unless ``values`` (N,) gives the ``v_ap``
+    column (the horizon labels of :mod:`antplan.anticipation.horizon`; ``meta`` says so).
 
     ``task_costs`` is (len(states), len(env.tasks)). ``meta`` (JSON-serialisable) is the
     configuration that produced the labels; it is stored under ``antplan.labels`` so that a
@@ -209,8 +211,6 @@ def write_shard(
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from antplan.anticipation.cost import expected_cost
 
     costs = np.asarray(task_costs)
     n, n_tasks = len(states), len(env.tasks)
@@ -232,7 +232,7 @@ def write_shard(
         [
             pa.array(np.arange(n, dtype=np.int32)),
             *_state_arrays(path, env, states),
-            pa.array(expected_cost(env, costs)),
+            pa.array(_values(path, env, costs, values)),
             _list_array(costs, n, n_tasks),
         ],
         schema=_schema(env, metadata),
@@ -250,6 +250,18 @@ def write_shard(
             store_schema=True,
         ),
     )
+
+
+def _values(path, env: Env, costs: np.ndarray, values: np.ndarray | None) -> np.ndarray:
+    """The ``v_ap`` column: ``values`` if given (checked), else Eq. 3 of ``costs``."""
+    from antplan.anticipation.cost import expected_cost
+
+    if values is None:
+        return expected_cost(env, costs)
+    values = np.asarray(values, dtype=np.float64)
+    if values.shape != (len(costs),) or not np.isfinite(values).all():
+        raise AntplanError(f"{path}: values must be {len(costs)} finite numbers")
+    return values
 
 
 def shard_metadata(path: str | os.PathLike) -> dict[str, Any]:

@@ -12,11 +12,14 @@ draws do not depend on the state), and while the state does not change, all rema
 tasks are planned and their states scored in one estimator batch; the first round that improves
 moves the robot and the rest of the block is recomputed from the new state. This is exactly the
 sequential algorithm with fewer, larger estimator calls.
+
+``method="anneal"`` is the follow-up's simulated annealing instead (:func:`anneal`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +28,15 @@ from antplan.anticipation.cost import draw_tasks
 from antplan.core.domain import Env, State, Waypoint
 from antplan.core.errors import AntplanError
 from antplan.core.types import Action, Planner
+from antplan.planning.simulate import validate
+
+METHODS = ("hill-climb", "anneal")
+"""The preparation methods of :func:`prepare` (the paper's, the follow-up's)."""
+ANNEAL_ITERATIONS, ANNEAL_T0, ANNEAL_COOLING, ANNEAL_T_MIN = 5000, 1000.0, 0.99, 1.0
+"""The follow-up's annealing schedule (``planners/anticipatory_planner.py``)."""
+ANNEAL_LEG = 6
+"""Most objects one optimal leg of the annealed preparation's plan relocates."""
+_ANNEAL_TAG = 0xA77EA1
 
 
 @dataclass(frozen=True)
@@ -38,6 +50,10 @@ class Preparation:
     """Estimate of the current state after each round (length ``iterations``), float64."""
     initial_estimate: float
     moves: int
+    method: str = "hill-climb"
+    walk_cost: int | None = None
+    """Annealing only, on request: the cost of executing every accepted move in turn (each
+    planned optimally from where the previous one ended); ``cost`` is the direct plan's."""
 
 
 @dataclass
@@ -85,12 +101,18 @@ def prepare(
     rng: np.random.Generator | None = None,
     *,
     planner: Planner | None = None,
+    method: str = "hill-climb",
 ) -> Preparation:
     """Hill-climb from ``state`` on ``estimator(env, states)`` for ``iterations`` rounds.
 
     ``planner`` defaults to the env's domain default backend; ``rng`` (default seed 0) gives
-    the rounds' tasks (:func:`~antplan.anticipation.cost.draw_tasks`).
+    the rounds' tasks (:func:`~antplan.anticipation.cost.draw_tasks`). ``method="anneal"``
+    runs :func:`anneal` instead (``iterations`` steps; the follow-up's: 5000).
     """
+    if method not in METHODS:
+        raise AntplanError(f"preparation method '{method}': expected one of {', '.join(METHODS)}")
+    if method == "anneal":
+        return anneal(env, state, estimator, iterations, rng, planner=planner)
     if iterations < 0:
         raise AntplanError(f"preparation iterations: expected >= 0, got {iterations}")
     if planner is None:
@@ -126,3 +148,147 @@ def prepare(
         if not moved:
             break
     return Preparation(current, tuple(actions), cost, trace, initial, moves)
+
+
+# -- simulated annealing (the follow-up's preparation) ----------------------------------------
+def _schedule(iterations: int, t0: float, cooling: float, t_min: float) -> np.ndarray:
+    """T at every step: ``t0``, then ``max(T * cooling, t_min)`` after each step (float64)."""
+    temps = np.empty(iterations, dtype=np.float64)
+    t = float(t0)
+    for i in range(iterations):
+        temps[i] = t
+        t = max(t * cooling, t_min)
+    return temps
+
+
+def _accepts(delta: float, u: float, temp: float) -> bool:
+    """Metropolis: better always, worse with probability exp(-delta / T)."""
+    return delta < 0 or u < math.exp(-delta / temp)
+
+
+def _proposals(env: Env, relocate: Callable, current: State, seeds: np.ndarray) -> list[State]:
+    """One proposal per step seed, each from ``current``, each a checked state of ``env``."""
+    out = []
+    for seed in seeds:
+        prop = relocate(current, np.random.default_rng(int(seed)))
+        env.check_state(prop)  # a proposal the simulator rejects is a domain bug: never accept
+        out.append(prop)
+    return out
+
+
+def _walk(
+    env: Env, estimator, state: State, iterations: int, rng, max_batch: int
+) -> tuple[State, np.ndarray, float, int, list[State]]:
+    """The Markov chain: (lowest-estimate state, trace, initial estimate, moves, accepted).
+
+    Step ``i`` proposes ``env.relocate(current, rng_i)`` with its own generator and accepts it
+    with uniform ``u_i`` (both drawn up front), so the proposals of the steps ahead can be
+    scored in one batch: while every proposal of a block is rejected the current state stays,
+    and after the first acceptance the rest of the block is recomputed (the same chain as one
+    step at a time). Blocks grow 1, 2, 4, ... up to ``max_batch`` and start over after a move.
+    """
+    relocate = getattr(env, "relocate", None)
+    if relocate is None:
+        raise AntplanError(f"preparation method 'anneal': the {env.domain} env has no relocate")
+    seeds = rng.integers(0, 2**63 - 1, size=iterations)
+    uniforms = rng.random(iterations)
+    temps = _schedule(iterations, ANNEAL_T0, ANNEAL_COOLING, ANNEAL_T_MIN)
+    current = state
+    value = initial = float(np.asarray(estimator(env, [state]), dtype=np.float64)[0])
+    best, best_value, trace, moves, accepted = state, value, np.empty(iterations), 0, []
+    i, block = 0, 1
+    while i < iterations:
+        props = _proposals(env, relocate, current, seeds[i : i + block])
+        energy = np.asarray(estimator(env, props), dtype=np.float64).reshape(-1)
+        moved = False
+        for j, prop in enumerate(props):
+            if _accepts(float(energy[j]) - value, float(uniforms[i]), float(temps[i])):
+                moves += prop != current
+                current, value, moved = prop, float(energy[j]), True
+                accepted.append(prop)
+                if value < best_value:
+                    best, best_value = prop, value
+            trace[i] = value
+            i += 1
+            if moved:
+                break
+        block = 1 if moved else min(2 * block, max_batch)
+    return best, trace, initial, moves, accepted
+
+
+def _plan_to(env: Env, planner: Planner, start: State, target: State) -> tuple[tuple, int, State]:
+    """An optimal plan from ``start`` to ``target``'s exact goal, replayed and validated."""
+    goal = env.state_goal(target)
+    result = planner.solve(env, start, goal)
+    if not result.solved:
+        raise AntplanError(
+            f"environment {env.seed}: no plan to a prepared state ({result.status.name.lower()})"
+        )
+    actions = tuple(tuple(a) for a in result.actions)
+    trace = validate(env, start, actions, goal)
+    return actions, int(trace.cost), trace.end
+
+
+def _route(
+    env: Env, planner: Planner, start: State, target: State, leg: int
+) -> tuple[tuple, int, State]:
+    """A plan from ``start`` to ``target``: optimal legs between the env's stepping stones
+    (``stepping_stones(start, target, leg)``; without them, one optimal plan)."""
+    stones = getattr(env, "stepping_stones", None)
+    legs = stones(start, target, leg) if stones is not None else [target]
+    actions: list[Action] = []
+    cost, here = 0, start
+    for stone in legs:
+        part, c, here = _plan_to(env, planner, here, stone)
+        actions += part
+        cost += c
+    return tuple(actions), cost, here
+
+
+def anneal(
+    env: Env,
+    state: State,
+    estimator,
+    iterations: int = ANNEAL_ITERATIONS,
+    rng: np.random.Generator | None = None,
+    *,
+    planner: Planner | None = None,
+    max_batch: int = 32,
+    walk_cost: bool = False,
+    leg: int = ANNEAL_LEG,
+) -> Preparation:
+    """Simulated annealing from ``state`` on ``estimator(env, states)`` (the follow-up's).
+
+    Each of ``iterations`` steps proposes ``env.relocate(current, rng)`` (one random object to
+    a random container) and accepts it if the estimate drops, else with probability
+    exp(-delta / T); T starts at 1000 and is multiplied by 0.99 after every step, floored at 1.
+    The result is the lowest-estimate state visited (never worse than ``state`` by the
+    estimate; the follow-up keeps the last one), reached from ``state`` by optimal plans
+    between the env's stepping stones (at most ``leg`` relocated objects each; one optimal
+    plan when the env has none or the change is small): ``cost`` bounds the optimal
+    preparation cost from above (one exact plan for 10 relocated objects exhausts the
+    restaurant's A*). The robot ends where the plan ends. The follow-up teleports (charges
+    nothing); ``walk_cost=True`` also plans every accepted move in turn. ``rng`` defaults to
+    seed 0; the same seed gives the same preparation.
+    """
+    if iterations < 0:
+        raise AntplanError(f"preparation iterations: expected >= 0, got {iterations}")
+    if max_batch < 1:
+        raise AntplanError(f"annealing max_batch: expected >= 1, got {max_batch}")
+    if leg < 1:
+        raise AntplanError(f"annealing leg: expected >= 1, got {leg}")
+    if planner is None:
+        from antplan.planning import get_planner
+
+        planner = get_planner(domain=env.domain)
+    if rng is None:
+        rng = np.random.default_rng(np.random.SeedSequence([0, _ANNEAL_TAG]))
+    best, trace, initial, moves, accepted = _walk(env, estimator, state, iterations, rng, max_batch)
+    actions, cost, end = _route(env, planner, state, best, leg)
+    walked = None
+    if walk_cost:
+        walked, here = 0, state
+        for target in accepted:
+            _, c, here = _plan_to(env, planner, here, target)
+            walked += c
+    return Preparation(end, actions, cost, trace, initial, moves, "anneal", walked)

@@ -29,6 +29,8 @@ FLAGS = {
     "oracle_envs": "--oracle-envs",
     "domain": "--domain",
     "scheduler_timeout": "--scheduler-timeout",
+    "candidates": "--candidates",
+    "horizon": "--horizon",
 }
 
 
@@ -183,3 +185,34 @@ def check_scheduler(address: str | None) -> None:
     except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError, ...
         raise AntplanError(f"--scheduler {address}: cannot connect ({first_line(exc)})") from None
     client.close()
+
+
+def add_candidates_option(p: argparse.ArgumentParser) -> None:
+    """``--candidates GEN``: the A.P. policies' candidate generator (checked with the
+    configuration, one line naming the flag)."""
+    p.add_argument(
+        "--candidates",
+        default="alg1",
+        metavar="GEN",
+        help="candidate generator of the A.P. policies: alg1 (the paper's Alg. 1, default), "
+        "or the domain's own (blockworld: wide[:K] adds up to K relocations of blocks the "
+        "task does not name, clear[:K] only those out of regions the tasks target)",
+    )
+
+
+def add_horizon_options(p: argparse.ArgumentParser) -> None:
+    """``--horizon H`` and ``--horizon-samples M`` of the ``oracle-h`` policy."""
+    p.add_argument(
+        "--horizon",
+        type=int,
+        default=1,
+        metavar="H",
+        help="tasks ahead the oracle-h policy scores, myopic rollouts (default: 1, V_AP)",
+    )
+    p.add_argument(
+        "--horizon-samples",
+        type=int,
+        default=64,
+        metavar="M",
+        help="Monte Carlo task sequences per oracle-h decision for H > 1 (default: 64)",
+    )

@@ -63,6 +63,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_domain_option(p)
     add_config_option(p)
     p.add_argument(
+        "--horizon",
+        type=int,
+        default=1,
+        metavar="H",
+        help="label the expected myopic cost of the next H tasks (default: 1, V_AP)",
+    )
+    p.add_argument(
+        "--horizon-samples",
+        type=int,
+        default=64,
+        metavar="M",
+        help="Monte Carlo task sequences per state for H > 1 (default: 64)",
+    )
+    p.add_argument(
         "--force",
         action="store_true",
         help="replace shards made by another configuration or version",
@@ -80,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
     domain = domain_arg(args.domain)
     seeds = flags.seeds_arg(args.envs)
     flags.bounded(args.states, "--states", 1, flags.MAX_STATES, flags.MEMORY)
+    flags.bounded(args.horizon, "--horizon", 1, 10)
+    flags.bounded(args.horizon_samples, "--horizon-samples", 1, 100_000)
     flags.check_workers_arg(args.workers)
     check_output_folder(args.output)
     bars = ShardBars()
@@ -87,7 +103,14 @@ def run(args: argparse.Namespace) -> int:
         world = world_config(args, domain)
         backend = dg.resolve_backend(args.backend, domain.name)
         cfg = dg.DatagenConfig(
-            seeds, args.states, backend, world, domain.name, state_source=args.state_source
+            seeds,
+            args.states,
+            backend,
+            world,
+            domain.name,
+            state_source=args.state_source,
+            horizon=args.horizon,
+            horizon_samples=args.horizon_samples,
         )
         flags.check_scheduler(args.scheduler)
         try:

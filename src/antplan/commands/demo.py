@@ -8,12 +8,13 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from antplan.commands._flags import add_backend_option
+from antplan.commands._flags import add_backend_option, add_domain_option
 
 DESCRIPTION = """\
-A small end-to-end run on built-in defaults: generate the environment of --seed, draw --tasks
-tasks from its task distribution P(tau), and plan them one after the other with Fast Downward
-(A* with hmax, the paper's myopic planner), each from the end state of the previous one.
+A small end-to-end run on built-in defaults: generate the environment of --seed (of --domain),
+draw --tasks tasks from its task distribution P(tau), and plan them one after the other with
+Fast Downward (the paper's myopic planner: A* with hmax in the blockworld, with LM-cut in the
+restaurant), each from the end state of the previous one.
 
 Writes into OUT: env.json, task-K.json (task, start state, plan record, end state), task-K.png
 (the plan drawn on its start state), overview.png (all steps side by side and the final state)
@@ -24,7 +25,8 @@ EPILOG = """\
 examples:
   antplan demo -o runs/demo
   antplan demo -o runs/demo-7 --seed 7 --tasks 5
-  antplan demo -o runs/demo-native --backend native"""
+  antplan demo -o runs/demo-native --backend native
+  antplan demo -o runs/demo-restaurant --domain restaurant --backend native --tasks 6"""
 
 MARKER = "summary.json"
 
@@ -54,6 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="K",
         help="number of tasks in the sequence (default: 3)",
     )
+    add_domain_option(p)
     add_backend_option(p, "fd, as in the paper")
     p.set_defaults(func=run, backend="fd")
 
@@ -120,7 +123,7 @@ def _plan_sequence(env, planner, name: str, sequence: list) -> tuple[list, list,
         steps.append((doc, state, result.actions))
         panels.append(Panel(state, result.actions, f"task {k}: {task} (cost {result.cost})"))
         rows.append((k, str(task), result.cost, len(result.actions), seconds))
-        state = trace.end
+        state = env.settle(trace.end)
     panels.append(Panel(state, (), f"after task {len(sequence)}"))
     return steps, panels, rows
 
@@ -153,18 +156,18 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from antplan.anticipation.cost import draw_tasks
-    from antplan.commands._flags import bounded
+    from antplan.commands._flags import bounded, domain_arg
     from antplan.core.errors import AntplanError
     from antplan.core.io import _UMASK, MAX_SEED
-    from antplan.domains import get_domain
     from antplan.planning import get_planner
 
     bounded(args.seed, "--seed", 0, MAX_SEED)
     bounded(args.tasks, "--tasks", 1, 50)
+    domain = domain_arg(args.domain)
     out = Path(args.output)
     _check_output(out)
-    planner = get_planner(args.backend)
-    env = get_domain().generate(args.seed)
+    planner = get_planner(args.backend, domain=domain.name)
+    env = domain.generate(args.seed)
     rng = np.random.default_rng(np.random.SeedSequence([args.seed, 0xDE30]))
     sequence = [env.tasks[int(i)][0] for i in draw_tasks(env, rng, args.tasks)]
     # Plan before creating any folder: a planner failure leaves nothing behind.
@@ -182,9 +185,10 @@ def run(args: argparse.Namespace) -> int:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     print(env.describe())
-    print(f"{'#':>3}  {'task':<20} {'cost':>6} {'actions':>8} {'seconds':>8}")
+    width = max(20, *(len(r[1]) for r in rows))
+    print(f"{'#':>3}  {'task':<{width}} {'cost':>6} {'actions':>8} {'seconds':>8}")
     for k, task, cost, n, seconds in rows:
-        print(f"{k:>3}  {task:<20} {cost:>6} {n:>8} {seconds:>8.2f}")
+        print(f"{k:>3}  {task:<{width}} {cost:>6} {n:>8} {seconds:>8.2f}")
     print(
         f"total cost {total} over {len(rows)} tasks ({args.backend}); wrote {out}/"
         "{env.json, task-K.json, task-K.png, overview.png, summary.json}"

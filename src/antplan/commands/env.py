@@ -7,10 +7,13 @@ import argparse
 from antplan.commands._flags import add_config_option, add_domain_option
 
 DESCRIPTION = """\
-Blockworld environments (paper section VI): procedurally generated from an integer seed.
+Environments of a domain (--domain, default blockworld), procedurally generated from an integer
+seed. blockworld (paper section VI): regions, locations, blocks, obstacles, the robot's start and
+roadmap move costs. restaurant (the ICRA 2025 follow-up, docs/restaurant.md): a kitchen and a
+serving room joined by a door, 13 containers, 12 objects, grid shortest-path move costs.
 
-  new   generate the environment of a seed (regions, locations, blocks, obstacles, the robot's
-        start, roadmap move costs, initial state and task distribution) and write it as JSON
+  new   generate the environment of a seed (layout, move costs, initial state and task
+        distribution) and write it as JSON
   show  draw an environment, a state of it and optionally a plan from that state as a PNG"""
 
 EPILOG = """\
@@ -18,11 +21,13 @@ examples:
   antplan env new --seed 0 -o env.json
   antplan env show env.json -o env.png
   antplan plan env.json --task A:red --json > plan.json
-  antplan env show env.json --plan plan.json -o plan.png"""
+  antplan env show env.json --plan plan.json -o plan.png
+  antplan env new --domain restaurant --seed 0 -o restaurant.json"""
 
 NEW_DESCRIPTION = """\
 Generate the environment of --seed with the built-in configuration (docs/environment.md) or
-the one in --config (a JSON object of WorldConfig fields; missing fields keep their defaults).
+the one in --config (a JSON object of the domain's configuration fields, WorldConfig or
+RestaurantConfig; missing fields keep their defaults).
 The same seed and configuration always give the same bytes.
 
 Seed ranges by convention: training 0-9999, test 10000-19999, evaluation 20000+."""
@@ -30,10 +35,13 @@ Seed ranges by convention: training 0-9999, test 10000-19999, evaluation 20000+.
 NEW_EPILOG = """\
 examples:
   antplan env new --seed 0 -o env.json
-  antplan env new --seed 20000 --config world.json -o runs/env-20000.json"""
+  antplan env new --seed 20000 --config world.json -o runs/env-20000.json
+  antplan env new --domain restaurant --seed 3 -o restaurant.json"""
 
 SHOW_DESCRIPTION = """\
-Draw an environment as a PNG: regions as coloured rectangles (slot numbers beside them), blocks
+Draw an environment as a PNG. Restaurant: rooms, the door, container footprints with their
+objects (dirt, water and coffee marked) and the robot's grid path along a plan. Blockworld:
+regions as coloured rectangles (slot numbers beside them), blocks
 as squares in their colour with their letter (white clutter blocks with a black edge),
 obstacles hatched grey, the start as a star and the robot as a black ring around its place.
 With --plan, the robot's moves are numbered arrows: dashed grey with an empty hand, solid in the

@@ -7,8 +7,10 @@ import argparse
 from antplan.commands._flags import (
     Deprecated,
     add_backend_option,
+    add_candidates_option,
     add_config_option,
     add_domain_option,
+    add_horizon_options,
 )
 from antplan.commands._parallel import add_parallel_options
 
@@ -29,7 +31,9 @@ examples:
   antplan evaluate --model model.pt --envs 20000:20032 --sequences 100 --length 10 -o results
   antplan evaluate --model model.pt --envs 20000:20004 --sequences 10 \\
       --policies myopic,ap,oracle-ap -o /tmp/results --workers 2
-  antplan evaluate --envs 20000:20002 --policies myopic,oracle-ap --sequences 5 -o /tmp/oracle"""
+  antplan evaluate --envs 20000:20002 --policies myopic,oracle-ap --sequences 5 -o /tmp/oracle
+  antplan evaluate --model model.pt --envs 20000:20008 --policies myopic,ap,oracle-ap \\
+      --candidates wide:1 -o /tmp/wide"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -101,6 +105,16 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
         help="preparation hill-climbing rounds (default: 200)",
     )
     add_backend_option(p, "native when built, else python")
+    add_candidates_option(p)
+    add_horizon_options(p)
+    p.add_argument(
+        "--task-mix",
+        choices=("ptau", "family"),
+        default="ptau",
+        help="tasks of a sequence: i.i.d. from P(tau) (the paper's), or the domain's family mix"
+        " per sequence (restaurant: the follow-up's 20/3/5/3/9 per 40, shuffled)"
+        " (default: %(default)s)",
+    )
     add_domain_option(p)
     add_config_option(p)
     add_parallel_options(p, "the environments")
@@ -141,6 +155,10 @@ def run(args: argparse.Namespace) -> int:
             backend=resolve_backend(args.backend, domain.name),
             world=world.to_json() if world is not None else None,
             domain=domain.name,
+            candidates=args.candidates,
+            horizon=args.horizon,
+            horizon_samples=args.horizon_samples,
+            task_mix=args.task_mix,
         )
         flags.check_scheduler(args.scheduler)
         try:
@@ -172,6 +190,8 @@ def _check_numbers(args: argparse.Namespace) -> None:
     bounded(args.length, "--length", 1, 10_000, MEMORY)
     bounded(args.seed, "--seed", 0, MAX_SEED)
     bounded(args.prep_iterations, "--prep-iterations", 0, 100_000)
+    bounded(args.horizon, "--horizon", 1, 10)
+    bounded(args.horizon_samples, "--horizon-samples", 1, 100_000)
     if args.oracle_envs is not None:
         bounded(args.oracle_envs, "--oracle-envs", 0, MAX_ENVS)
     check_workers_arg(args.workers)

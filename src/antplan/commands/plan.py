@@ -19,7 +19,10 @@ examples:
   antplan plan env.json --task "A:red,B:blue"
   antplan plan env.json --task A:red --backend fd --search "astar(lmcut())" --json
   antplan plan env.json --task-file task.json --state state.json -o plan.json
-  antplan plan env.json --task A:red --backend fd --keep-pddl pddl/ --time-limit 10"""
+  antplan plan env.json --task A:red --backend fd --keep-pddl pddl/ --time-limit 10
+  antplan plan restaurant.json --task "serve-coffee mug1 servingtable2"
+  antplan plan restaurant.json --task "clear countertop" --backend fd --search "astar(lmcut())"
+"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -34,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("env", metavar="ENV.json", help="environment file")
     task = p.add_mutually_exclusive_group(required=True)
-    task.add_argument("--task", metavar="TASK", help='task, e.g. "A:red,B:blue"')
+    task.add_argument("--task", metavar="TASK", help='task, e.g. "A:red,B:blue" or "clean mug1"')
     task.add_argument("--task-file", metavar="TASK.json", help="task as versioned JSON")
     p.add_argument(
         "--state",
@@ -146,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_plan(env, state, task, result, trace, start: str) -> None:
     """The plan as a table: one line per action with its cost."""
-    where = env.place_names[state.robot]  # the blockworld's robot place (plan's header only)
+    where = env.robot_place(state)
     print(
         f"task {task} from {start} (robot at {where}): "
         f"{len(result.actions)} actions, cost {result.cost}"

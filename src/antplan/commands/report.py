@@ -13,12 +13,15 @@ Summarise an 'antplan evaluate' results folder (paper Table I and Fig. 5):
                          oracle-ap's improvement that ap achieves where the oracle ran
   cost_by_index.png      average cost at each task index, one line per planner, 95 % bands
   example.png            one sequence replayed for myopic and ap side by side
-  summary.json           all of the above as numbers"""
+  summary.json           all of the above as numbers
+An 'antplan ablation' folder (it holds ablation.json) gets the ablation report instead:
+  ablation.md, ablation.json, ablation_gain.png (docs/beyond-alg1.md)"""
 
 EPILOG = """\
 examples:
   antplan report results -o report
-  antplan report runs/small/results -o /tmp/report --no-example"""
+  antplan report runs/small/results -o /tmp/report --no-example
+  antplan report runs/ablation -o /tmp/ablation-report"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -51,6 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from antplan.experiments.report import write_report
 
     check_output_folder(args.output)
+    if (Path(args.results) / "ablation.json").is_file():
+        return _ablation(args)
     for name in OUTPUTS:
         check_output_file(Path(args.output) / name)
     summary = write_report(args.results, args.output, example=not args.no_example)
@@ -62,4 +67,19 @@ def run(args: argparse.Namespace) -> int:
         f"{', example.png' if summary.get('example') else ''}, summary.json in {args.output}",
         file=sys.stderr,
     )
+    return 0
+
+
+def _ablation(args: argparse.Namespace) -> int:
+    """The ablation report of an ``antplan ablation`` folder."""
+    from pathlib import Path
+
+    from antplan.core.io import check_output_file
+    from antplan.experiments.ablation import REPORT_FILES, write_ablation_report
+
+    for name in REPORT_FILES:
+        check_output_file(Path(args.output) / name)
+    write_ablation_report(args.results, args.output)
+    print((Path(args.output) / "ablation.md").read_text(), end="")
+    print(f"antplan report: wrote {', '.join(REPORT_FILES)} in {args.output}", file=sys.stderr)
     return 0

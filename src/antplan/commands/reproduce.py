@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from antplan.commands._flags import add_config_option, add_domain_option
+from antplan.commands._flags import add_candidates_option, add_config_option, add_domain_option
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -23,7 +23,8 @@ examples:
   antplan reproduce --scale smoke -o runs/smoke
   antplan reproduce --scale small -o runs/small --workers 2
   antplan reproduce --scale paper -o runs/paper
-  antplan reproduce --scale small --config world.json -o runs/small-world"""
+  antplan reproduce --scale small --config world.json -o runs/small-world
+  antplan reproduce --scale small --candidates wide:1 -o runs/small-wide"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -53,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="random",
         help="states the data sets label (datagen --state-source; default: random)",
     )
+    add_candidates_option(p)
     add_domain_option(p)
     add_config_option(p)
     p.set_defaults(func=run)
@@ -76,6 +78,7 @@ def _check_outputs(out: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from antplan.anticipation.planners import candidate_generator
     from antplan.commands._flags import (
         bounded,
         check_scheduler,
@@ -85,10 +88,16 @@ def run(args: argparse.Namespace) -> int:
         world_config,
     )
     from antplan.commands._parallel import ShardBars
+    from antplan.core.candidates import GeneratorError
+    from antplan.core.errors import AntplanError
     from antplan.core.io import MAX_SEED
     from antplan.experiments.reproduce import SCALES, reproduce
 
     domain = domain_arg(args.domain)
+    try:
+        candidates = candidate_generator(domain.name, args.candidates)
+    except GeneratorError as exc:
+        raise AntplanError(f"--candidates {exc.text}: {exc.problem}") from None
     world = world_config(args, domain)  # the data sets, the model and the evaluation
     output = args.output or f"runs/{args.scale}"
     bounded(args.seed, "--seed", 0, MAX_SEED)
@@ -109,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
                 scheduler_timeout=args.scheduler_timeout,
                 state_source=args.state_source,
                 world=world,
+                candidates=candidates,
             )
         finally:
             bars.close()

@@ -5,14 +5,17 @@ from __future__ import annotations
 import argparse
 
 DESCRIPTION = """\
-List the task distribution P(tau) of an environment (paper section VII): 20-25 tasks, each one or
-two directives "block X into region R" over non-white blocks and regions, uniform
-probabilities. --json prints a list of {"task": "A:red,B:blue", "probability": p}."""
+List the task distribution P(tau) of an environment. Blockworld (paper section VII): 20-25
+tasks, each one or two directives "block X into region R" over non-white blocks and regions,
+uniform probabilities. Restaurant (the follow-up's): 41 tasks in five families (service, solid
+food, cleaning, clear a surface, organising) with the family weights 10 : 3 : 1.
+--json prints a list of {"task": "A:red,B:blue", "probability": p}."""
 
 EPILOG = """\
 examples:
   antplan tasks env.json
-  antplan tasks env.json --json > tasks.json"""
+  antplan tasks env.json --json > tasks.json
+  antplan env new --domain restaurant --seed 1 -o r.json && antplan tasks r.json"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,10 +42,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([{"task": str(t), "probability": p} for t, p in env.tasks], indent=2))
         return 0
-    colour = {b.name: b.colour for b in env.blocks}
-    print(f"environment {env.seed}: {len(env.tasks)} tasks")
-    print(f"{'#':>3}  {'task':<20} {'probability':>11}  directives")
+    width = max(20, *(len(str(t)) for t, _ in env.tasks))
+    print(f"{env.domain} environment {env.seed}: {len(env.tasks)} tasks")
+    print(f"{'#':>3}  {'task':<{width}} {'probability':>11}  meaning")
     for i, (task, p) in enumerate(env.tasks, start=1):
-        said = "; ".join(f"{b} ({colour[b]}) into {r}" for b, r in task.directives)
-        print(f"{i:>3}  {str(task):<20} {p:>11.4f}  {said}")
+        print(f"{i:>3}  {str(task):<{width}} {p:>11.4f}  {env.describe_task(task)}")
     return 0

@@ -69,7 +69,22 @@ class Column:
 
 @runtime_checkable
 class Env(PlanningEnv, Protocol):
-    """One generated world of a domain (immutable after generation)."""
+    """One generated world of a domain (immutable after generation).
+
+    Optional methods (not protocol members, so an env without them still conforms; callers
+    look them up with ``getattr`` and say in one line when a choice needs one):
+
+    * ``relocate(state, rng) -> State``: simulated annealing's proposal
+      (``prepare(method="anneal")``): one random movable thing moved to a random other place,
+      always a valid state (``check_state`` passes) that a plan can reach from ``state``;
+      ``state`` itself when nothing can move. Draws only from ``rng``.
+    * ``stepping_stones(start, target, size) -> list[State]``: states from ``start`` to
+      ``target`` (last) whose exact goals preparation plans to in turn when one plan for the
+      whole change is too hard (restaurant: ``size`` relocated objects per leg).
+    * ``sequence_tasks(rng, n) -> int64 (n,) | None``: the domain's own task mix of an
+      evaluation sequence, indices into ``tasks`` (``draw_sequence(mix="family")``; None: the
+      domain has none).
+    """
 
     domain: str
     """The registered name of the domain the env belongs to."""
@@ -97,6 +112,12 @@ class Env(PlanningEnv, Protocol):
     def describe(self) -> str:
         """A one-line summary for the command line."""
 
+    def describe_task(self, task: Task) -> str:
+        """What ``task`` asks for, in words (``antplan tasks``)."""
+
+    def robot_place(self, state: State) -> str:
+        """The name of the place where the robot stands in ``state``."""
+
     # -- states ----------------------------------------------------------------------------
     def random_state(self, rng: np.random.Generator) -> State:
         """A random start state of a task sequence (the evaluation's starts)."""
@@ -104,15 +125,29 @@ class Env(PlanningEnv, Protocol):
     def sample_states(self, n: int) -> list[State]:
         """``n`` states to label (datagen); state ``i`` depends on ``(seed, i)`` only."""
 
+    def settle(self, state: State) -> State:
+        """The state the next task starts from when a task ended in ``state``: what happens
+        between tasks (restaurant: customers consume what was served; blockworld: nothing)."""
+
     # -- goals and candidates --------------------------------------------------------------
     def state_goal(self, state: State) -> Goal:
         """The goal of reaching exactly ``state`` (what the domain calls exact)."""
 
     def alternate_goal_states(
-        self, state: State, task: Task, plan: Sequence[Action], end: State, limit: int
+        self,
+        state: State,
+        task: Task,
+        plan: Sequence[Action],
+        end: State,
+        limit: int,
+        generator: str = "alg1",
     ) -> list[State]:
         """Alg. 1's G_tau: ``end`` (the plan's own end state) first, then up to ``limit - 1``
-        other states that satisfy ``task`` and differ only in what ``plan`` manipulated."""
+        other states that satisfy ``task`` and differ only in what ``plan`` manipulated.
+
+        ``generator`` (optional; callers pass it only when it is not ``alg1``) widens the set
+        with a generator of the domain's ``candidate_generators`` (docs/domains.md): Alg. 1's
+        candidates first, then its own, all satisfying ``task``, distinct as exact goals."""
 
     def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
         """The states along ``plan`` from ``state`` where preparation may stop."""
@@ -151,6 +186,13 @@ class GraphBatch(Protocol):
     State ``b`` has node features ``x[b]`` and edges ``static_edges`` (shared by every state of
     the env) followed by ``dynamic_edges[b]``. Dynamic edge slots a state does not use hold
     ``n_nodes`` in both rows (a dummy node): consumers drop them, or point them at a zero row.
+
+    Optional (not a protocol member, so batches without it still conform): ``edge_attr``, a
+    ``(B, E_s + E_d, D)`` float32 array of per-edge features aligned with ``static_edges``
+    followed by ``dynamic_edges[b]`` (padded slots: any value, dropped with their edge).
+    Consumers read it with ``getattr(batch, "edge_attr", None)``; the learning code feeds it to
+    models trained with ``--edge-features`` (docs/learning.md). Its layout is part of the
+    encoder's ``feature_schema_version``.
     """
 
     x: np.ndarray
@@ -199,6 +241,9 @@ class Domain(Protocol):
 
     name: str
     graph: GraphEncoder
+    fd_search: str | None
+    """Fast Downward's default search for this domain's problems (None: the paper's
+    ``astar(hmax())``)."""
 
     def default_config(self) -> Any:
         """The built-in world configuration."""

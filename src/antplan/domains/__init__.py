@@ -18,6 +18,7 @@ DEFAULT_DOMAIN = "blockworld"
 #: name -> module whose ``DOMAIN`` attribute is the domain object
 DOMAINS: dict[str, str] = {
     "blockworld": "antplan.domains.blockworld.domain",
+    "restaurant": "antplan.domains.restaurant.domain",
 }
 
 

@@ -144,8 +144,19 @@ class DatagenConfig:
     world: Any = None
     domain: str = DEFAULT_DOMAIN
     state_source: str = "random"
+    horizon: int = 1
+    """Tasks ahead the ``v_ap`` labels cover (1: V_AP, Eq. 3; H > 1: the myopic H-task cost
+    V_H of :mod:`antplan.anticipation.horizon`, recorded in the shard metadata)."""
+    horizon_samples: int = 64
+    """Monte Carlo task sequences per state for H > 1 (common to the states of an env)."""
 
     def __post_init__(self) -> None:
+        from antplan.anticipation.horizon import check_horizon
+
+        try:
+            check_horizon(self.horizon, self.horizon_samples)
+        except AntplanError as exc:
+            raise ConfigError("horizon", "", str(exc)) from None
         if self.world is None:
             object.__setattr__(self, "world", get_domain(self.domain).default_config())
         if self.states < 1:
@@ -162,6 +173,11 @@ class DatagenConfig:
             return {}
         return {"state_source": self.state_source, "state_source_backend": self.backend}
 
+    def _horizon_fields(self) -> dict[str, int]:
+        if self.horizon == 1:
+            return {}
+        return {"horizon": self.horizon, "horizon_samples": self.horizon_samples}
+
     def shard_meta(self) -> dict[str, Any]:
         """What a shard records about its making and a re-run must match (backend excluded:
         every backend is exact, so the labels do not depend on it)."""
@@ -170,6 +186,7 @@ class DatagenConfig:
             **self._domain_field(),
             "states": self.states,
             **self._source_fields(),
+            **self._horizon_fields(),
             "robot": ROBOT_POLICY,
             "world": self.world.to_json(),
         }
@@ -221,8 +238,15 @@ def label_shard(job: LabelJob) -> dict[str, Any]:
     states = states_to_label(env, job.states, job.state_source, planner)
     t1 = time.perf_counter()
     costs = task_costs(env, states, planner)
+    values = None
+    if job.meta.get("horizon", 1) > 1:  # V_H labels; the task costs stay those of one step
+        from antplan.anticipation.horizon import horizon_cost
+
+        h, m = job.meta["horizon"], job.meta["horizon_samples"]
+        values = horizon_cost(env, states, h, m, seed=job.seed, planner=planner)
     t2 = time.perf_counter()
-    digest = labels.write_shard(shard_path(job.folder, job.seed), env, states, costs, job.meta)
+    path = shard_path(job.folder, job.seed)
+    digest = labels.write_shard(path, env, states, costs, job.meta, values=values)
     t3 = time.perf_counter()
     return {
         "seed": job.seed,
@@ -370,6 +394,7 @@ def manifest(
         "split": split,
         "states": cfg.states,
         **cfg._source_fields(),
+        **cfg._horizon_fields(),
         "planner": cfg.backend,  # the key predates the backend/policy names
         "robot": ROBOT_POLICY,
         "world": cfg.world.to_json(),

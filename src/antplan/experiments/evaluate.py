@@ -32,9 +32,16 @@ from typing import Any
 import numpy as np
 
 from antplan import __version__
-from antplan.anticipation.cost import draw_tasks
+from antplan.anticipation.cost import MIXES, draw_sequence
 from antplan.anticipation.labels import verify_shard, write_certified
-from antplan.anticipation.planners import LEARNED, MAX_CANDIDATES, ORACLES, POLICY_NAMES
+from antplan.anticipation.planners import (
+    ALL_POLICIES,
+    LEARNED,
+    MAX_CANDIDATES,
+    ORACLES,
+    candidate_generator,
+)
+from antplan.core.candidates import ALG1, GeneratorError
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError, first_line, plural
 from antplan.core.io import SHARDS, Fields, read_json, shard_path, write_json_atomic
@@ -86,7 +93,20 @@ _JSON_KINDS: dict[str, type | tuple[type, ...]] = {
     "backend": str,
     "world": (dict, _NONE),
     "domain": str,
+    "candidates": str,
+    "horizon": int,
+    "horizon_samples": int,
+    "task_mix": str,
 }
+_DEFAULTS_LEFT_OUT = {
+    "domain": DEFAULT_DOMAIN,
+    "candidates": ALG1,
+    "horizon": 1,
+    "horizon_samples": 64,
+    "task_mix": "ptau",
+}
+"""Fields left out of :meth:`ExperimentConfig.to_json` at these values (older folders stay
+byte-identical and resumable)."""
 
 
 @dataclass(frozen=True)
@@ -95,7 +115,8 @@ class ExperimentConfig:
 
     ``domain`` is left out of :meth:`to_json` (so of ``config.json`` and the fingerprint) while
     it is the default (``blockworld``): folders made before domains existed stay resumable and
-    byte-identical. ``policies`` is written under its old JSON key ``planners``.
+    byte-identical; so are ``candidates``, ``horizon`` and ``horizon_samples`` at their
+    defaults (``alg1``, 1, 64). ``policies`` is written under its old JSON key ``planners``.
     """
 
     envs: tuple[int, int] = (20000, 20032)
@@ -124,6 +145,17 @@ class ExperimentConfig:
     """World configuration JSON of the environments (None: the domain's default)."""
     domain: str = DEFAULT_DOMAIN
     """The registered domain of the environments."""
+    candidates: str = ALG1
+    """Candidate generator of the A.P. policies (``alg1``; the blockworld adds ``wide:K`` and
+    ``clear:K``): :func:`~antplan.anticipation.planners.candidate_generator` spells it."""
+    horizon: int = 1
+    """Tasks ahead that ``oracle-h`` scores (:mod:`antplan.anticipation.horizon`)."""
+    horizon_samples: int = 64
+    """Monte Carlo task sequences per ``oracle-h`` decision (H > 1)."""
+    task_mix: str = "ptau"
+    """How a sequence's tasks are drawn: ``ptau`` (i.i.d. from P(tau), the paper's) or
+    ``family`` (the domain's fixed family mix per sequence, shuffled: the restaurant follow-up's
+    20 service, 3 solid, 5 cleaning, 3 clear, 9 organising per 40 tasks)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "envs", tuple(int(x) for x in self.envs))
@@ -140,14 +172,34 @@ class ExperimentConfig:
         for name in ("prep_iterations", "oracle_envs"):
             if (getattr(self, name) or 0) < 0:
                 raise ConfigError(name, getattr(self, name), "expected a non-negative number")
+        self._check_beyond_alg1()
+        if self.task_mix not in MIXES:
+            raise ConfigError("task_mix", self.task_mix, f"expected one of {', '.join(MIXES)}")
+        mix = getattr(self.generate(lo), "sequence_tasks", None) if self.task_mix != "ptau" else 1
+        if mix is None or (callable(mix) and mix(_rng0(), 1) is None):
+            raise ConfigError("task_mix", "family", f"the {self.domain} domain has no family mix")
         listed = ",".join(self.policies)
-        unknown = [p for p in self.policies if p not in POLICY_NAMES]
+        unknown = [p for p in self.policies if p not in ALL_POLICIES]
         if unknown or not self.policies or len(set(self.policies)) != len(self.policies):
-            problem = f"expected distinct names from {', '.join(POLICY_NAMES)}"
+            problem = f"expected distinct names from {', '.join(ALL_POLICIES)}"
             raise ConfigError("policies", listed, problem)
         if self.needs_model and not self.model:
             learned = f"{', '.join(LEARNED[:-1])} and {LEARNED[-1]}"
             raise ConfigError("model", "", f"needed by {learned} (policies {listed})")
+
+    def _check_beyond_alg1(self) -> None:
+        """The candidate generator (spelt canonically) and the horizon options."""
+        from antplan.anticipation.horizon import check_horizon
+
+        try:
+            canonical = candidate_generator(self.domain, self.candidates)
+        except GeneratorError as exc:
+            raise ConfigError("candidates", exc.text, exc.problem) from None
+        object.__setattr__(self, "candidates", canonical)
+        try:
+            check_horizon(self.horizon, self.horizon_samples)
+        except AntplanError as exc:
+            raise ConfigError("horizon", "", str(exc)) from None  # names horizon or samples
 
     @property
     def needs_model(self) -> bool:
@@ -167,8 +219,9 @@ class ExperimentConfig:
     def to_json(self) -> dict[str, Any]:
         data = {_JSON_KEYS.get(k, k): v for k, v in asdict(self).items()}
         data["envs"], data["planners"] = list(self.envs), list(self.policies)
-        if self.domain == DEFAULT_DOMAIN:
-            del data["domain"]
+        for key, default in _DEFAULTS_LEFT_OUT.items():
+            if data[key] == default:
+                del data[key]
         return data
 
     @classmethod
@@ -205,6 +258,10 @@ class ExperimentConfig:
 
 
 # -- seeds ------------------------------------------------------------------------------------
+def _rng0() -> np.random.Generator:
+    return np.random.default_rng(0)
+
+
 def sequence_streams(cfg: ExperimentConfig, env_seed: int, sequence: int):
     """(start-state, task, preparation) generators of one sequence (the same for all policies)."""
     ss = np.random.SeedSequence([int(cfg.seed), int(env_seed), int(sequence), _TAG])
@@ -215,7 +272,7 @@ def sequence_setup(cfg: ExperimentConfig, env: Env, sequence: int) -> tuple[Stat
     """The start state (random placement, robot at start) and the task sequence."""
     r_state, r_tasks, _ = sequence_streams(cfg, env.seed, sequence)
     start = env.random_state(r_state)
-    picks = draw_tasks(env, r_tasks, cfg.length)
+    picks = draw_sequence(env, r_tasks, cfg.length, cfg.task_mix)
     return start, [env.tasks[int(k)][0] for k in picks]
 
 
@@ -242,12 +299,14 @@ def build_policies(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, A
 
     backend = get_planner(cfg.backend, domain=cfg.domain)
     est = load_estimator(cfg.model) if any(n in LEARNED for n in names) else None
-    return {
-        n: make_planner(
-            n, est, backend, prep_iterations=cfg.prep_iterations, max_candidates=cfg.max_candidates
-        )
-        for n in names
+    opts = {
+        "prep_iterations": cfg.prep_iterations,
+        "max_candidates": cfg.max_candidates,
+        "generator": cfg.candidates,
+        "horizon": cfg.horizon,
+        "horizon_samples": cfg.horizon_samples,
     }
+    return {n: make_planner(n, est, backend, **opts) for n in names}
 
 
 @dataclass
@@ -297,7 +356,7 @@ def run_sequence(
                 f"its plan costs {trace.cost}"
             )
         decisions.append(d)
-        state = d.end_state
+        state = env.settle(d.end_state)  # what happens between tasks (restaurant: consumption)
     return SequenceRun(start, tasks, prep, prep_s, decisions, seconds)
 
 

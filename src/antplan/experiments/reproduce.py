@@ -159,6 +159,7 @@ def _evaluate_stage(
     parallel: dict,
     progress,
     world: Any = None,
+    candidates: str = "alg1",
 ) -> None:
     from antplan.experiments.datagen import resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
@@ -176,6 +177,7 @@ def _evaluate_stage(
         backend=resolve_backend(None, domain),
         domain=domain,
         world=world.to_json() if world is not None else None,
+        candidates=candidates,
     )
     summary = run_evaluation(cfg, out / "results", **parallel, progress=progress)
     log.info("evaluate: %s", summary)
@@ -192,12 +194,14 @@ def reproduce(
     scheduler_timeout: float | None = None,
     state_source: str = "random",
     world: Any = None,
+    candidates: str = "alg1",
 ) -> dict[str, Any]:
     """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
 
     ``world`` is the domain's world configuration (None: its default) for the data sets, hence
     the model's training record, and the evaluation; recorded in ``scale.json`` when given.
 
+    ``candidates``: the A.P. policies' generator (in ``scale.json`` unless ``alg1``).
     ``state_source`` is where the labelled states come from (datagen's ``state_source``;
     recorded in ``scale.json`` unless it is the default ``random``).
 
@@ -213,6 +217,7 @@ def reproduce(
     parallel = {"workers": workers, "scheduler": scheduler, "scheduler_timeout": scheduler_timeout}
     extra = {} if state_source == "random" else {"state_source": state_source}
     extra.update({} if world is None else {"world": world.to_json()})
+    extra.update({"candidates": candidates} if candidates != "alg1" else {})
     write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})
     timings: dict[str, float] = {}
 
@@ -225,7 +230,7 @@ def reproduce(
     timings["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _evaluate_stage(scale, out, model, seed, domain, parallel, progress, world)
+    _evaluate_stage(scale, out, model, seed, domain, parallel, progress, world, candidates)
     timings["evaluate"] = time.perf_counter() - t
 
     t = time.perf_counter()

@@ -120,7 +120,8 @@ class AntplanEnv(gymnasium.Env):
     ``prepare`` (allow preparation steps before the first task, at most ``max_prep_steps``);
     ``max_candidates`` (the decision ``Discrete`` size: G_tau truncated to its first entries);
     ``candidate_costs`` (add the optimal cost of reaching each candidate to the observation);
-    ``max_actions`` (the primitive ``Discrete`` size); ``max_task_steps`` (truncate an episode
+    ``max_actions`` (the primitive ``Discrete`` size; default the domain's
+    ``max_ground_actions``: blockworld 512, restaurant 641); ``max_task_steps`` (truncate an episode
     after this many steps on one task); ``backend`` (exact planner, default the domain's);
     ``robot_node`` (the graph's robot node, as the GNN's option); ``max_goal_atoms`` and
     ``max_arity`` (the task encoding's shape); ``max_state_width`` (the candidates' row width);
@@ -145,7 +146,7 @@ class AntplanEnv(gymnasium.Env):
         max_prep_steps: int = 10,
         max_candidates: int = 64,
         candidate_costs: bool = False,
-        max_actions: int = 512,
+        max_actions: int | None = None,
         max_task_steps: int = 100,
         backend: str | None = None,
         robot_node: bool = False,
@@ -159,6 +160,9 @@ class AntplanEnv(gymnasium.Env):
             raise AntplanError(f"option 'mode': expected one of {', '.join(MODES)}, got {mode!r}")
         if render_mode not in (None, "rgb_array"):
             raise AntplanError(f"option 'render_mode': expected rgb_array, got {render_mode!r}")
+        self.domain = get_domain(domain)
+        if max_actions is None:  # the domain's bound on its ground actions (blockworld: 512)
+            max_actions = int(getattr(self.domain, "max_ground_actions", 512))
         _check_positive(
             max_prep_steps=max_prep_steps,
             max_candidates=max_candidates,
@@ -168,7 +172,6 @@ class AntplanEnv(gymnasium.Env):
             max_arity=max_arity,
             max_state_width=max_state_width,
         )
-        self.domain = get_domain(domain)
         self.mode, self.render_mode = mode, render_mode
         self.prepare, self.max_prep_steps = bool(prepare), max_prep_steps
         self.max_candidates, self.candidate_costs = max_candidates, bool(candidate_costs)
@@ -410,7 +413,9 @@ class AntplanEnv(gymnasium.Env):
         return []
 
     def _complete(self, cost: int) -> dict:
-        """Record the current task as done at ``cost``; move to the next."""
+        """Record the current task as done at ``cost``; move to the next (from the state the
+        domain's ``settle`` leaves: a restaurant's customers consume what was served)."""
+        self.state = self._w.env.settle(self.state)
         done = {
             "index": self._t,
             "task": self._w.names[self._tasks[self._t]],

@@ -155,18 +155,47 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
 #: Inclusive bounds of the model shape a checkpoint may ask for (a hand-edited width of 10^9
 #: would otherwise allocate terabytes before the state dict is compared).
 MODEL_LIMITS = {"in_features": (1, 4096), "hidden": (1, 4096), "layers": (1, 64)}
+OPTIONAL_MODEL_FIELDS = ("arch", "pool", "widths", "edge_dim")
+"""Model fields a checkpoint holds only when they are not the paper's (see model.py)."""
+TRAIN_DEFAULTS = {"arch": "sage", "pool": "mean", "widths": None, "edge_features": False}
+"""TrainConfig fields added later, with the values an older checkpoint was trained with; the
+training record holds them only when they differ (the paper's checkpoint keeps its bytes)."""
+
+
+def _check_model_shape(shape: object) -> None:
+    """The ``model`` field: the three sizes, and the optional architecture fields, in range."""
+    if (
+        not isinstance(shape, dict)
+        or not set(MODEL_LIMITS) <= set(shape)
+        or not set(shape)
+        <= {
+            *MODEL_LIMITS,
+            *OPTIONAL_MODEL_FIELDS,
+        }
+    ):
+        raise AntplanError(
+            f"field 'model': expected an object with {', '.join(MODEL_LIMITS)} "
+            f"(and optionally {', '.join(OPTIONAL_MODEL_FIELDS)})"
+        )
+    for key, (lo, hi) in MODEL_LIMITS.items():
+        v = shape[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise AntplanError(f"field 'model.{key}': expected an integer in [{lo}, {hi}]")
+    widths = shape.get("widths", [])
+    if not isinstance(widths, list) or not all(
+        isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= 4096 for w in widths
+    ):
+        raise AntplanError("field 'model.widths': expected a list of integers in [1, 4096]")
+    edge_dim = shape.get("edge_dim", 0)
+    if isinstance(edge_dim, bool) or not isinstance(edge_dim, int) or not 0 <= edge_dim <= 4096:
+        raise AntplanError("field 'model.edge_dim': expected an integer in [0, 4096]")
 
 
 def _check_fields(data: dict) -> tuple[ModelConfig, float, bool, dict]:
     """The checkpoint's model shape, target scale, robot flag and training record, each of
     the right type and range; the state dict's tensors finite."""
     shape = data.get("model")
-    if not isinstance(shape, dict) or set(shape) != set(MODEL_LIMITS):
-        raise AntplanError(f"field 'model': expected an object with {', '.join(MODEL_LIMITS)}")
-    for key, (lo, hi) in MODEL_LIMITS.items():
-        v = shape[key]
-        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-            raise AntplanError(f"field 'model.{key}': expected an integer in [{lo}, {hi}]")
+    _check_model_shape(shape)
     scale = data.get("target_scale")
     if isinstance(scale, bool) or not isinstance(scale, (int, float)):
         raise AntplanError("field 'target_scale': expected a number")
@@ -178,6 +207,8 @@ def _check_fields(data: dict) -> tuple[ModelConfig, float, bool, dict]:
     train = data.get("train", {})
     if not isinstance(train, dict):
         raise AntplanError("field 'train': expected an object")
+    if train:  # a training record: fields it lacks had their first (the paper's) values
+        train = {**TRAIN_DEFAULTS, **train}
     state = data.get("state_dict")
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise AntplanError("field 'state_dict': expected a dict of tensors")

@@ -12,6 +12,10 @@ The cache file ``<cache_dir>/graphs-<fingerprint>.pt`` (default ``cache_dir = <d
 is keyed by a SHA-256 over the shards' names and bytes, the domain's feature schema version and
 the graph options: changed data, schema or options build anew, unchanged ones load the file
 (``torch.load(..., weights_only=True)``; only plain tensors and strings are stored).
+
+With ``edge_features`` the set also holds ``edge_attr (total edges, D)``, the domain's per-edge
+features (the optional ``GraphBatch.edge_attr``, aligned with ``edge_index``); without it
+nothing about the set, its cache key or its cache file changes.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from antplan.anticipation.labels import (
     read_shard_env_json,
     verify_shard,
 )
-from antplan.core.domain import GraphEncoder
+from antplan.core.domain import GraphBatch, GraphEncoder
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path
 from antplan.domains import env_from_json, get_domain
@@ -60,6 +64,7 @@ class GraphSet:
     env_seed: torch.Tensor  # (G,) int64
     state_index: torch.Tensor  # (G,) int64, row in the environment's shard
     domain: str  # the registered domain of every environment (not a tensor: not in _FIELDS)
+    edge_attr: torch.Tensor | None = None  # (total edges, D) float32, with edge features only
 
     def __len__(self) -> int:
         return len(self.y)
@@ -67,10 +72,14 @@ class GraphSet:
     def __getitem__(self, g: int) -> Data:
         n0, n1 = int(self.node_ptr[g]), int(self.node_ptr[g + 1])
         e0, e1 = int(self.edge_ptr[g]), int(self.edge_ptr[g + 1])
-        return Data(x=self.x[n0:n1], edge_index=self.edge_index[:, e0:e1], y=self.y[g : g + 1])
+        extra = {} if self.edge_attr is None else {"edge_attr": self.edge_attr[e0:e1]}
+        return Data(
+            x=self.x[n0:n1], edge_index=self.edge_index[:, e0:e1], y=self.y[g : g + 1], **extra
+        )
 
     def to_dict(self) -> dict[str, torch.Tensor]:
-        return {k: getattr(self, k) for k in _FIELDS}
+        out = {k: getattr(self, k) for k in _FIELDS}
+        return out if self.edge_attr is None else {**out, "edge_attr": self.edge_attr}
 
     def epoch(self, order: torch.Tensor, batch_size: int) -> EpochLayout:
         """All graphs in ``order``, laid out so that batch ``k`` is one contiguous slice."""
@@ -96,6 +105,7 @@ class GraphSet:
             graph_bounds=bounds.tolist(),
             node_bounds=cum_n[bounds].tolist(),
             edge_bounds=cum_e[bounds].tolist(),
+            edge_attr=None if self.edge_attr is None else self.edge_attr[edge_ids],
         )
 
 
@@ -110,6 +120,7 @@ class EpochLayout:
     graph_bounds: list[int]
     node_bounds: list[int]
     edge_bounds: list[int]
+    edge_attr: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return len(self.graph_bounds) - 1
@@ -121,6 +132,12 @@ class EpochLayout:
         g0, g1 = self.graph_bounds[k], self.graph_bounds[k + 1]
         return self.x[n0:n1], self.edge_index[:, e0:e1], self.batch[n0:n1], self.y[g0:g1]
 
+    def edges_of(self, k: int) -> torch.Tensor | None:
+        """Edge features ``(E_k, D)`` of batch ``k`` (None: the set has none)."""
+        if self.edge_attr is None:
+            return None
+        return self.edge_attr[self.edge_bounds[k] : self.edge_bounds[k + 1]]
+
 
 def _ranges(starts: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     """Concatenation of ``arange(s, s + n)`` for each pair (vectorised)."""
@@ -131,11 +148,13 @@ def _ranges(starts: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     return torch.arange(total) - torch.repeat_interleave(seg_start - starts, lengths)
 
 
-def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
+def build_graphs(
+    labels: Sequence[EnvLabels], robot: bool = False, edge_features: bool = False
+) -> GraphSet:
     """Graphs of every labelled state (vectorised per environment); one domain only."""
     domain = _one_domain([el.env.domain for el in labels])
     encoder = get_domain(domain).graph
-    xs, edges, n_nodes, n_edges, ys, seeds, rows = [], [], [], [], [], [], []
+    xs, edges, n_nodes, n_edges, ys, seeds, rows, attrs = [], [], [], [], [], [], [], []
     for el in labels:
         g = encoder.state_graphs(el.env, el.states, robot)
         n_states, n = g.x.shape[0], g.n_nodes
@@ -149,6 +168,8 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
             per = [g.graph(b)[1] for b in range(n_states)]
             edges.extend(per)
             n_edges.append(np.array([p.shape[1] for p in per]))
+        if edge_features:
+            attrs.append(kept_edge_attr(g, domain))
         xs.append(g.x.reshape(-1, g.x.shape[2]))
         n_nodes.append(np.full(n_states, n))
         ys.append(np.asarray(el.v_ap, dtype=np.float64))
@@ -168,7 +189,21 @@ def build_graphs(labels: Sequence[EnvLabels], robot: bool = False) -> GraphSet:
         env_seed=torch.from_numpy(np.concatenate(seeds).astype(np.int64)),
         state_index=torch.from_numpy(np.concatenate(rows).astype(np.int64)),
         domain=domain,
+        edge_attr=torch.from_numpy(np.concatenate(attrs).astype(np.float32)) if attrs else None,
     )
+
+
+def kept_edge_attr(g: GraphBatch, domain: str) -> np.ndarray:
+    """``g.edge_attr`` of the edges the graphs keep (padded dynamic slots dropped), state by
+    state in edge order: ``(sum of kept edges, D)`` float32."""
+    attr = getattr(g, "edge_attr", None)
+    if attr is None:
+        raise AntplanError(f"--edge-features: the {domain} graph encoder provides no edge features")
+    n_static = g.static_edges.shape[1]
+    keep = np.concatenate(
+        [np.ones((len(attr), n_static), dtype=bool), g.dynamic_edges[:, 0, :] < g.n_nodes], axis=1
+    )
+    return np.asarray(attr, dtype=np.float32)[keep]
 
 
 def _one_domain(names: Sequence[str]) -> str:
@@ -192,8 +227,11 @@ def dataset_domain(shards: Sequence[Path]) -> str:
     return env.domain
 
 
-def fingerprint(shards: Sequence[Path], robot: bool, encoder: GraphEncoder) -> str:
-    """SHA-256 over the shards' names and bytes, the feature schema and the graph options.
+def fingerprint(
+    shards: Sequence[Path], robot: bool, encoder: GraphEncoder, edge_features: bool = False
+) -> str:
+    """SHA-256 over the shards' names and bytes, the feature schema and the graph options
+    (``edge_features`` is among them only when set, so older keys stay what they were).
 
     The domain itself is not hashed: it is in the shards' bytes (their env JSON), so the
     blockworld keys stayed what they were before domains existed.
@@ -203,6 +241,7 @@ def fingerprint(shards: Sequence[Path], robot: bool, encoder: GraphEncoder) -> s
         "schema": encoder.feature_schema_version,
         "robot": bool(robot),
         "cache": CACHE_VERSION,
+        **({"edge_features": True} if edge_features else {}),
     }
     h.update(json.dumps(options, sort_keys=True).encode())
     for p in shards:
@@ -216,8 +255,10 @@ def load_graphs(
     robot: bool = False,
     cache_dir: str | os.PathLike | None = None,
     use_cache: bool = True,
+    edge_features: bool = False,
 ) -> tuple[GraphSet, bool]:
-    """The data set's graphs, from the cache when its fingerprint matches.
+    """The data set's graphs (with ``edge_attr`` when ``edge_features``), from the cache when
+    its fingerprint matches.
 
     Returns ``(graphs, built)``; ``built`` is True when the graphs were built (and cached) now.
     """
@@ -226,17 +267,20 @@ def load_graphs(
         verify_shard(shard, sha)
     shards = [shard for shard, _ in pairs]
     domain = dataset_domain(shards)
-    fp = fingerprint(shards, robot, get_domain(domain).graph)
+    fp = fingerprint(shards, robot, get_domain(domain).graph, edge_features)
     cache = Path(cache_dir) if cache_dir is not None else Path(folder) / "cache"
     path = cache / f"graphs-{fp[:20]}.pt"
     if use_cache and path.is_file():
         try:
             data = torch.load(path, weights_only=True)
             if data.get("fingerprint") == fp:
-                return GraphSet(**{k: data[k] for k in _FIELDS}, domain=domain), False
+                attr = data.get("edge_attr") if edge_features else None
+                return GraphSet(
+                    **{k: data[k] for k in _FIELDS}, domain=domain, edge_attr=attr
+                ), False
         except Exception:  # unreadable cache: rebuild it
             pass
-    graphs = build_graphs([read_shard(p, sha) for p, sha in pairs], robot)
+    graphs = build_graphs([read_shard(p, sha) for p, sha in pairs], robot, edge_features)
     if use_cache:
         try:
             with atomic_path(path) as tmp:

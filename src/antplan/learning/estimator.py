@@ -4,7 +4,8 @@
 state, computed in batches by :class:`~antplan.learning.fast.FastForward` (the trained PyG
 model's weights, a dense pass that reuses the environment's static graph structure). Results do
 not depend on how states are batched (up to float32 rounding). ``naive(env, states)`` is the
-obvious path, one PyG graph at a time, kept as the reference. Graphs come from the env's
+obvious path, one PyG graph at a time, kept as the reference. A model with edge features
+(``config.edge_dim > 0``) reads the domain's ``GraphBatch.edge_attr``. Graphs come from the env's
 domain (``domain_of(env).graph``), so one estimator class serves every registered domain; a
 loaded estimator only accepts envs of the domain it was trained on.
 """
@@ -22,7 +23,8 @@ from antplan.core.domain import Env, GraphBatch, GraphEncoder, State
 from antplan.core.errors import AntplanError
 from antplan.domains import domain_of
 from antplan.learning.checkpoint import load_checkpoint
-from antplan.learning.fast import CHUNK, FastForward, StaticStructure
+from antplan.learning.dataset import kept_edge_attr
+from antplan.learning.fast import CHUNK, StaticStructure, fast_forward
 from antplan.learning.model import AntModel
 
 
@@ -46,7 +48,8 @@ class Estimator:
         """torch intra-op threads during a call (default 1: callers parallelise over processes,
         and intra-op threads that spin on an oversubscribed machine are slower than one; None
         leaves torch's setting alone)."""
-        self._fast = FastForward(self.model)
+        self._fast = fast_forward(self.model)
+        self._edges = self.model.config.edge_dim > 0
         self._static: weakref.WeakKeyDictionary[Env, StaticStructure] = weakref.WeakKeyDictionary()
 
     @classmethod
@@ -76,8 +79,10 @@ class Estimator:
         if len(states) == 0:
             return np.zeros(0, dtype=np.float64)
         graphs = self._encoder(env).state_graphs(env, states, self.robot)
+        attr = self._edge_attr(env, graphs) if self._edges else None
         with torch.inference_mode(), _threads(self.threads):
-            out = self._fast(self._structure(env, graphs), graphs.x, graphs.dynamic_edges, chunk)
+            st = self._structure(env, graphs)
+            out = self._fast(st, graphs.x, graphs.dynamic_edges, chunk, edge_attr=attr)
         return out.double().numpy() * self.target_scale
 
     def naive(self, env: Env, states: Sequence[State]) -> np.ndarray:
@@ -87,12 +92,30 @@ class Estimator:
         batch = None
         with torch.inference_mode(), _threads(self.threads):
             for i, s in enumerate(states):
-                x, ei = encoder.state_graph(env, s, self.robot)
+                ea = None
+                if self._edges:  # one state's graph and edge features, from a batch of one
+                    one = encoder.state_graphs(env, [s], self.robot)
+                    x, ei = one.graph(0)
+                    ea = torch.from_numpy(kept_edge_attr(one, env.domain))
+                else:
+                    x, ei = encoder.state_graph(env, s, self.robot)
                 if batch is None or batch.shape[0] != x.shape[0]:
                     batch = torch.zeros(x.shape[0], dtype=torch.int64)
-                y = self.model(torch.from_numpy(x), torch.from_numpy(ei), batch, 1)
+                y = self.model(torch.from_numpy(x), torch.from_numpy(ei), batch, 1, ea)
                 out[i] = float(y) * self.target_scale
         return out
+
+    def _edge_attr(self, env: Env, graphs: GraphBatch) -> np.ndarray:
+        """The batch's ``edge_attr (B, E, D)``, checked against the model's ``edge_dim``."""
+        attr = getattr(graphs, "edge_attr", None)
+        want = self.model.config.edge_dim
+        if attr is None or attr.shape[-1] != want:
+            got = "none" if attr is None else f"{attr.shape[-1]} columns"
+            raise AntplanError(
+                f"environment {env.seed}: the model reads {want} edge feature columns; the "
+                f"{env.domain} graphs have {got}"
+            )
+        return attr
 
 
 class _threads:

@@ -11,9 +11,14 @@ each SAGEConv (see model.py for the update equation) is computed as
                           +  sum_k h[nbr[k, i, b], b]  (K gathers of the dynamic in-neighbours)
     h_i' = LeakyReLU(W_2 (sum / |N(i)|) + b + W_1 h_i)  (two GEMMs over all P*B rows)
 
-followed by the mean over the N real nodes and the linear head. ``|N(i)|`` = static in-degree
-+ dynamic in-degree of node ``i`` in state ``b``. This is exact (same sums, different order), and
-tested against the PyG model on the same graphs.
+followed by the mean over the N real nodes (and their sum, for ``pool = "mean+add"``) and the
+linear head. ``|N(i)|`` = static in-degree + dynamic in-degree of node ``i`` in state ``b``. This
+is exact (same sums, different order), and tested against the PyG model on the same graphs.
+
+Other architectures (``transformer``: attention, BatchNorm, edge features) go through
+:class:`CollatedForward`: the B graphs are collated into one PyG batch with array operations
+(static edges repeated with node offsets, padded dynamic slots dropped) and the PyG model runs
+on it, ``chunk`` states at a time. :func:`fast_forward` picks the path for a model.
 """
 
 from __future__ import annotations
@@ -89,8 +94,9 @@ class FastForward:
         self.layers = [
             (conv.lin_l.weight, conv.lin_l.bias, conv.lin_r.weight) for conv in model.convs
         ]
-        self.head_w = model.head.weight  # (1, H)
+        self.head_w = model.head.weight  # (1, H) or (1, 2H)
         self.head_b = model.head.bias
+        self.pool = model.config.pool
 
     def __call__(
         self,
@@ -98,8 +104,10 @@ class FastForward:
         x: np.ndarray | torch.Tensor,
         dynamic_edges: np.ndarray,
         chunk: int = CHUNK,
+        edge_attr: np.ndarray | None = None,
     ) -> torch.Tensor:
-        """Model outputs ``(B,)`` for node features ``x (B, N, F)`` and edges ``(B, 2, Ed)``.
+        """Model outputs ``(B,)`` for node features ``x (B, N, F)`` and edges ``(B, 2, Ed)``
+        (``edge_attr`` is ignored: SAGEConv reads no edge features).
 
         States are processed ``chunk`` at a time so that the working set stays in cache.
         """
@@ -140,4 +148,52 @@ class FastForward:
             h = F.leaky_relu_(out, NEGATIVE_SLOPE)
             h[n].zero_()
         pooled = h[:n].mean(0)  # (B, H)
+        if self.pool == "mean+add":
+            pooled = torch.cat([pooled, h[:n].sum(0)], dim=1)  # (B, 2H)
         return torch.addmm(self.head_b, pooled, self.head_w.t()).squeeze(-1)
+
+
+class CollatedForward:
+    """Batched inference of any :class:`AntModel` through the PyG model on collated graphs."""
+
+    def __init__(self, model: AntModel):
+        self.model = model
+
+    def __call__(
+        self,
+        static: StaticStructure,
+        x: np.ndarray | torch.Tensor,
+        dynamic_edges: np.ndarray,
+        chunk: int = CHUNK,
+        edge_attr: np.ndarray | None = None,
+    ) -> torch.Tensor:
+        """Model outputs ``(B,)`` for ``x (B, N, F)``, edges ``(B, 2, Ed)`` and, for a model
+        with edge features, ``edge_attr (B, Es + Ed, D)`` aligned with static + dynamic edges."""
+        x = torch.as_tensor(x, dtype=torch.float32)
+        dynamic_edges = np.asarray(dynamic_edges)
+        outs = []
+        for i in range(0, x.shape[0], chunk):
+            attr = None if edge_attr is None else edge_attr[i : i + chunk]
+            outs.append(self._chunk(static, x[i : i + chunk], dynamic_edges[i : i + chunk], attr))
+        return torch.cat(outs) if outs else torch.zeros(0)
+
+    def _chunk(
+        self, static: StaticStructure, x: torch.Tensor, dyn: np.ndarray, attr: np.ndarray | None
+    ) -> torch.Tensor:
+        """One collated forward pass: graph ``b``'s nodes are rows ``b*N .. b*N + N - 1``."""
+        n_states, n, f = x.shape
+        es = np.stack([static.src.numpy(), static.dst.numpy()])  # (2, Es)
+        edges = np.concatenate([np.broadcast_to(es, (n_states, *es.shape)), dyn], axis=2)
+        keep = edges[:, 1, :] < n  # (B, E): static edges and the used dynamic slots
+        offset = (np.arange(n_states, dtype=np.int64) * n)[:, None]
+        src = (edges[:, 0, :] + offset)[keep]
+        dst = (edges[:, 1, :] + offset)[keep]
+        edge_index = torch.from_numpy(np.stack([src, dst]))
+        ea = None if attr is None else torch.from_numpy(np.asarray(attr, np.float32)[keep])
+        batch = torch.arange(n_states).repeat_interleave(n)
+        return self.model(x.reshape(n_states * n, f), edge_index, batch, n_states, ea)
+
+
+def fast_forward(model: AntModel) -> FastForward | CollatedForward:
+    """The batched forward pass for ``model``: dense for SAGE, collated PyG otherwise."""
+    return FastForward(model) if model.config.arch == "sage" else CollatedForward(model)

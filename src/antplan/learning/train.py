@@ -12,6 +12,10 @@ TrainConfig), ``model.curve.csv`` (per-epoch train/validation MAE), ``model.curv
 decision-level figures of :mod:`antplan.learning.decisions`, both for the kept weights on the
 validation set).
 
+The architecture is a choice (``arch``, ``pool``, ``widths``, ``edge_features``; model.py):
+the paper's model by default. Fields at their default values are left out of the JSON
+(:meth:`TrainConfig.to_json`), so the paper's run writes the bytes it wrote before they existed.
+
 The schedule is the paper's (``epochs`` passes); with a validation set the weights kept are
 those of the epoch with the lowest validation MAE (``best_epoch`` in the checkpoint's ``train``
 record and in the quality report), without one those of the last epoch.
@@ -34,10 +38,10 @@ import torch
 
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
-from antplan.learning.checkpoint import save_checkpoint
+from antplan.learning.checkpoint import TRAIN_DEFAULTS, save_checkpoint
 from antplan.learning.dataset import GraphSet, load_graphs
 from antplan.learning.metrics import quality_report
-from antplan.learning.model import AntModel, ModelConfig
+from antplan.learning.model import ARCHS, POOLS, AntModel, ModelConfig
 
 
 @dataclass
@@ -75,8 +79,19 @@ class TrainConfig:
     """Myopic task sequences per environment for the decision-level quality."""
     decision_length: int = 10
     """Tasks per sequence for the decision-level quality."""
+    arch: str = "sage"
+    """Graph layers: ``sage`` (the paper's SAGEConv) or ``transformer`` (the follow-up's
+    TransformerConv + BatchNorm)."""
+    pool: str = "mean"
+    """Readout: ``mean`` (the paper) or ``mean+add`` (the follow-up)."""
+    widths: tuple[int, ...] | None = None
+    """Per-layer widths (the follow-up: 256, 128, 32, 8; overrides ``hidden``); None =
+    ``hidden`` x 3."""
+    edge_features: bool = False
+    """Feed the domain's edge features to the layers (transformer only)."""
 
     def __post_init__(self) -> None:
+        self._check_arch()
         if self.decision_envs < 0:
             raise AntplanError(
                 f"train config: decision_envs must be at least 0, got {self.decision_envs}"
@@ -96,6 +111,45 @@ class TrainConfig:
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise AntplanError(f"train config: lr must be a positive number, got {self.lr}")
 
+    def _check_arch(self) -> None:
+        if self.arch not in ARCHS:
+            raise AntplanError(f"train config: arch must be one of {ARCHS}, got {self.arch!r}")
+        if self.pool not in POOLS:
+            raise AntplanError(f"train config: pool must be one of {POOLS}, got {self.pool!r}")
+        if self.widths is not None:
+            self.widths = tuple(self.widths)
+            if not self.widths or any(isinstance(w, bool) or w < 1 for w in self.widths):
+                raise AntplanError(
+                    f"train config: widths must be integers >= 1, got {list(self.widths)}"
+                )
+        if self.edge_features and self.arch != "transformer":
+            raise AntplanError(
+                "train config: edge_features needs arch 'transformer' (SAGEConv reads none)"
+            )
+
+    def to_json(self) -> dict:
+        """The config as JSON; the architecture fields only where they are not the paper's."""
+        out = asdict(self)
+        for key, default in TRAIN_DEFAULTS.items():
+            if out[key] == default:
+                del out[key]
+            elif isinstance(out[key], tuple):
+                out[key] = list(out[key])
+        return out
+
+    def model_config(self, in_features: int, edge_dim: int = 0) -> ModelConfig:
+        """The model these options describe, for node features of width ``in_features``."""
+        widths = self.widths or ()
+        return ModelConfig(
+            in_features=in_features,
+            hidden=widths[-1] if widths else self.hidden,
+            layers=len(widths) if widths else 3,
+            arch=self.arch,
+            pool=self.pool,
+            widths=widths,
+            edge_dim=edge_dim,
+        )
+
     def sidecar(self, suffix: str) -> Path:
         """``model.pt`` -> ``model<suffix>`` beside it."""
         out = Path(self.output)
@@ -113,7 +167,7 @@ def predict(model: AntModel, graphs: GraphSet, scale: float) -> np.ndarray:
     out = []
     for k in range(len(layout)):
         x, ei, batch, y = layout[k]
-        out.append(model(x, ei, batch, len(y)).double() * scale)
+        out.append(model(x, ei, batch, len(y), layout.edges_of(k)).double() * scale)
     return torch.cat(out).numpy() if out else np.zeros(0)
 
 
@@ -140,7 +194,8 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
         scale = train_mean if config.normalise_target and train_mean > 0 else 1.0
         torch.manual_seed(config.seed)
         gen = torch.Generator().manual_seed(config.seed)
-        model = AntModel(ModelConfig(in_features=train_set.x.shape[1], hidden=config.hidden))
+        edge_dim = train_set.edge_attr.shape[1] if train_set.edge_attr is not None else 0
+        model = AntModel(config.model_config(train_set.x.shape[1], edge_dim))
         opt = torch.optim.Adam(model.parameters(), lr=config.lr, fused=True)
         base_train = float((train_set.y - train_mean).abs().mean())
         log(f"mean predictor ({train_mean:.1f}): train MAE {base_train:.2f}")
@@ -208,7 +263,9 @@ def _load_data(config: TrainConfig, log: Log) -> tuple[GraphSet, GraphSet | None
             sets.append(None)
             continue
         t = time.perf_counter()
-        graphs, built = load_graphs(folder, config.robot_node, config.cache_dir)
+        graphs, built = load_graphs(
+            folder, config.robot_node, config.cache_dir, edge_features=config.edge_features
+        )
         log(
             f"{name}: {len(graphs)} graphs from {folder} "
             f"({'built' if built else 'cached'}, {time.perf_counter() - t:.1f} s)"
@@ -253,7 +310,7 @@ def _train_epoch(
     for k in progress(steps, label) if progress is not None else steps:
         x, ei, batch, _ = layout[k]
         g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
-        pred = model(x, ei, batch, g1 - g0)
+        pred = model(x, ei, batch, g1 - g0, layout.edges_of(k))
         loss = (pred - y_scaled[g0:g1]).abs().mean()
         if not bool(torch.isfinite(loss)):
             raise AntplanError(
@@ -279,7 +336,7 @@ def _write_outputs(
     log: Log,
 ) -> dict:
     """Write the checkpoint and its sidecars (config, curve, quality); return the report."""
-    train_json = asdict(config)
+    train_json = config.to_json()
     save_checkpoint(
         config.output,
         model,

@@ -46,11 +46,16 @@ def _factory(name: str, domain: str) -> Callable[..., Planner]:
 def get_planner(name: str | None = None, domain: str = DEFAULT_DOMAIN, **options) -> Planner:
     """A planner instance by name (default :func:`default_planner_name`) with backend options.
 
-    ``fd`` takes ``search``, ``time_limit``, ``memory_limit_mb``, ``keep_pddl``. An unknown
+    ``fd`` takes ``search``, ``time_limit``, ``memory_limit_mb``, ``keep_pddl``; its default
+    search is the domain's ``fd_search`` where it has one (the restaurant's needs LM-cut: hmax
+    cannot finish its coffee tasks), else the paper's ``astar(hmax())``. An unknown
     name, a missing backend or an option the backend does not take raises :class:`AntplanError`.
     """
     name = default_planner_name(domain) if name is None else name
     factory = _factory(name, domain)
+    search = getattr(get_domain(domain), "fd_search", None)
+    if name == "fd" and search is not None and "search" not in options:
+        options = {**options, "search": search}
     _check_options(name, factory, options)
     try:
         return factory(**options)

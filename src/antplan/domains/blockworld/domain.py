@@ -9,6 +9,7 @@ from antplan.core.domain import PlannerSpec
 from antplan.core.io import Fields
 from antplan.core.types import Action
 from antplan.domains.blockworld import graph
+from antplan.domains.blockworld.candidates import GENERATORS as CANDIDATE_GENERATORS
 from antplan.domains.blockworld.config import WorldConfig
 from antplan.domains.blockworld.generate import generate
 from antplan.domains.blockworld.tasks import Task
@@ -32,6 +33,13 @@ class Blockworld:
     """Regions, locations, blocks and roadmap move costs (paper section VI)."""
 
     name = "blockworld"
+    candidate_generators = CANDIDATE_GENERATORS
+    """Name -> (default K, description) of the candidate generators (``--candidates``)."""
+    ablation_axis = ("cost_scale", (0.25, 1.0, 5.0, 25.0))
+    """The world field ``antplan ablation`` varies by default, and its values: how much of
+    a task's cost is travel (issue 15)."""
+    fd_search = None  # the paper's astar(hmax())
+    max_ground_actions = 512  # the default world needs at most 468 (the gym's Discrete size)
     graph = SimpleNamespace(
         feature_schema_version=graph.FEATURE_SCHEMA_VERSION,
         n_features=graph.N_FEATURES,

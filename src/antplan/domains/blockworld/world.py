@@ -442,13 +442,24 @@ class Env:
 
     # -- Alg. 1 candidates and preparation waypoints ----------------------------------------
     def alternate_goal_states(
-        self, state: State, task, plan: Sequence[Action], end: State, limit: int
+        self,
+        state: State,
+        task,
+        plan: Sequence[Action],
+        end: State,
+        limit: int,
+        generator: str = "alg1",
     ) -> list[State]:
-        """G_tau of Alg. 1 (:mod:`antplan.domains.blockworld.goals`)."""
+        """G_tau of Alg. 1 (:mod:`antplan.domains.blockworld.goals`), widened by
+        ``generator`` (``alg1``, ``wide:K``, ``clear:K``: :mod:`~antplan.domains.blockworld.
+        candidates`); at most ``limit`` states, the plan's end state first."""
+        from antplan.domains.blockworld.candidates import parse, widen
         from antplan.domains.blockworld.goals import alternate_goal_states, manipulated_blocks
 
+        spec = parse(generator)
         moved = manipulated_blocks(self, plan)
-        return alternate_goal_states(self, state, task, end, moved, limit)
+        base = alternate_goal_states(self, state, task, end, moved, limit)
+        return widen(self, state, task, base, moved, spec, limit)
 
     def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
         """The state after every ``place`` along ``plan`` (hand empty), with the cost so far."""
@@ -542,6 +553,31 @@ class Env:
             f" {self.n_locations} locations, {len(self.blocks)} blocks ({n_white} white),"
             f" {len(self.obstacles)} obstacles, {len(self.tasks)} tasks"
         )
+
+    def describe_task(self, task: Task) -> str:
+        """The task's directives in words: ``A (red) into r1; B (blue) into r2``."""
+        colour = {b.name: b.colour for b in self.blocks}
+        return "; ".join(f"{b} ({colour.get(b, '?')}) into {r}" for b, r in task.directives)
+
+    def robot_place(self, state: State) -> str:
+        return self.place_names[state.robot]
+
+    def settle(self, state: State) -> State:
+        """Nothing happens between blockworld tasks."""
+        return state
+
+    def relocate(self, state: State, rng: np.random.Generator) -> State:
+        """Simulated annealing's proposal: one uniformly random placed block onto a uniformly
+        random free location, the robot there (the hand as it was); no move: ``state``."""
+        placed = [b for b, loc in enumerate(state.blocks) if loc >= 0]
+        used = set(state.blocks)
+        free = [loc for loc in range(self.n_locations) if loc not in used]
+        if not placed or not free:
+            return state
+        b = placed[int(rng.integers(len(placed)))]
+        loc = free[int(rng.integers(len(free)))]
+        blocks = state.blocks[:b] + (loc,) + state.blocks[b + 1 :]
+        return State(blocks, loc, state.held)
 
     # -- serialisation ----------------------------------------------------------------------
     def to_json(self) -> dict:

@@ -222,6 +222,41 @@ def solve_many_states(
     return cost_matrix(env, states, [goal], threads, robot)[:, 0]
 
 
+def lower_bounds(env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+    """Admissible lower bounds of :func:`cost_matrix` (the search heuristic at each state, 0
+    where a block is held): ``(len(states), len(goals))`` int64, no search."""
+    prob = compile_env(env)
+    handles = [compile_goal(env, g) for g in goals]
+    blocks, robots, held = state_arrays(env, states)
+    try:
+        return prob.lower_bounds(blocks, robots, held, handles)
+    except ValueError as exc:
+        raise AntplanError(str(exc)) from None
+
+
+def plan_ends(
+    env: Env, state: State, targets: Sequence[State], max_nodes: int
+) -> list[tuple[int, State]]:
+    """(cost, end state) of an optimal plan from ``state`` to each exact placement
+    ``env.state_goal(target)`` (hand-empty targets), in one native call: the plan the
+    planner's ``solve`` finds, not expanded (cost -1: unsolvable)."""
+    prob = compile_env(env)
+    if not isinstance(state, State):
+        raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+    rows, _, _ = state_arrays(env, targets)
+    try:
+        costs, ends = prob.solve_to_many(state.blocks, state.robot, state.held, rows, max_nodes)
+    except (ValueError, TypeError) as exc:
+        raise AntplanError(f"state: {exc}") from None
+    if (costs == -2).any():
+        raise AntplanError(f"native planner: search node limit ({max_nodes}) exceeded")
+    n = len(env.blocks)
+    return [
+        (c, State(tuple(e[:n]), e[n], e[n + 1]))
+        for c, e in zip(costs.tolist(), ends.tolist(), strict=True)
+    ]
+
+
 _TARGETS_KEY = "native.task_targets"
 _DECIDE_KEY = "native.decide"
 _GRAPH_KEY = "native.graph_layout"
@@ -393,6 +428,16 @@ class NativePlanner:
     def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
         """Optimal costs of ``goals`` from ``state``, int64 (-1 where unsolvable)."""
         return solve_many_tasks(env, state, goals)
+
+    def lower_bounds(self, env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+        """Admissible lower bounds of the optimal costs (:func:`lower_bounds`)."""
+        return lower_bounds(env, states, goals)
+
+    def plan_ends(
+        self, env: Env, state: State, targets: Sequence[State]
+    ) -> list[tuple[int, State]]:
+        """(cost, end state) of the plans ``solve`` finds to exact placements."""
+        return plan_ends(env, state, targets, self.max_nodes)
 
     def decide(self, env: Env, state: State, task, goal: Goal, limit: int, keep: int):
         """The myopic plan of ``task`` (goal ``goal``) and its first ``keep`` Alg. 1 candidates

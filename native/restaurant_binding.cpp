@@ -1,0 +1,203 @@
+// Python binding of the restaurant's exact planner (module antplan._restaurant), nanobind.
+// Every input is validated here; bad input raises ValueError / TypeError, never crashes.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <algorithm>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "restaurant.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+namespace rp = antplan::restaurant;
+
+// A named namespace: nanobind tells types apart by their C++ names, and the blockworld module
+// has its own (anonymous-namespace) Problem and Goal types.
+namespace antplan_restaurant_binding {
+
+using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+constexpr int kAbiVersion = 1;
+constexpr int64_t kDefaultMaxNodes = 2'000'000;
+
+struct RestaurantPyProblem {
+  rp::Problem p;
+};
+
+struct RestaurantPyGoal {
+  rp::CompiledGoal g;
+  const RestaurantPyProblem* owner;
+};
+
+void check_goal_owner(const RestaurantPyProblem& self, const RestaurantPyGoal* g) {
+  if (g == nullptr) throw std::invalid_argument("goal must not be None");
+  if (g->owner != &self)
+    throw std::invalid_argument("goal was compiled for a different environment");
+}
+
+rp::State checked_state(const std::vector<int32_t>& row, const std::string& what) {
+  if (row.size() != size_t(rp::kRowWidth))
+    throw std::invalid_argument(what + ": expected " + std::to_string(rp::kRowWidth) +
+                                " integers, got " + std::to_string(row.size()));
+  const std::string err = rp::check_row(row.data());
+  if (!err.empty()) throw std::invalid_argument(what + ": " + err);
+  return rp::from_row(row.data());
+}
+
+uint16_t object_mask(int64_t m, const char* name) {
+  if (m < 0 || m >= (int64_t(1) << rp::kObjects))
+    throw std::invalid_argument(std::string(name) + ": object mask out of range");
+  return uint16_t(m);
+}
+
+RestaurantPyGoal* make_goal(const RestaurantPyProblem& self, I32Vec at, bool hand_free, int64_t water,
+                  int64_t coffee, int64_t empty, int64_t clean, int64_t dirty, int64_t clear,
+                  bool sandwich, bool fruit, int machine) {
+  if (at.shape(0) != size_t(rp::kObjects))
+    throw std::invalid_argument("at: expected one entry per object (12)");
+  rp::GoalSpec s;
+  for (int o = 0; o < rp::kObjects; ++o) {
+    if (at(o) < -1 || at(o) >= rp::kContainers)
+      throw std::invalid_argument("at[" + std::to_string(o) + "]: expected -1 or a container");
+    s.at[size_t(o)] = int8_t(at(o));
+  }
+  s.hand_free = hand_free;
+  s.water = object_mask(water, "water");
+  s.coffee = object_mask(coffee, "coffee");
+  s.empty = object_mask(empty, "empty");
+  s.clean = object_mask(clean, "clean");
+  s.dirty = object_mask(dirty, "dirty");
+  if (clear < 0 || clear >= (int64_t(1) << rp::kContainers))
+    throw std::invalid_argument("clear: container mask out of range");
+  s.clear = uint16_t(clear);
+  s.sandwich = sandwich;
+  s.fruit = fruit;
+  if (machine < -1 || machine > 1) throw std::invalid_argument("machine: expected -1, 0 or 1");
+  s.machine = machine;
+  return new RestaurantPyGoal{rp::CompiledGoal(self.p, s), &self};
+}
+
+nb::list steps_list(const std::vector<rp::Step>& plan) {
+  nb::list out;
+  for (const auto& st : plan) out.append(nb::make_tuple(int(st.op), int(st.a), int(st.b), int(st.c)));
+  return out;
+}
+
+nb::tuple solve(const RestaurantPyProblem& self, std::vector<int32_t> row, const RestaurantPyGoal* goal,
+                bool want_plan, int64_t max_nodes) {
+  check_goal_owner(self, goal);
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const rp::State s = checked_state(row, "state");
+  rp::Result r;
+  {
+    nb::gil_scoped_release release;
+    r = rp::solve(self.p, goal->g, s, want_plan, max_nodes);
+  }
+  return nb::make_tuple(r.cost, steps_list(r.plan), r.expanded, r.generated);
+}
+
+nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const RestaurantPyProblem& self, I32Mat rows,
+                                                   std::vector<const RestaurantPyGoal*> goals, int threads,
+                                                   int64_t max_nodes) {
+  const size_t N = rows.shape(0), T = goals.size();
+  if (rows.shape(1) != size_t(rp::kRowWidth))
+    throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
+                                " columns, got " + std::to_string(rows.shape(1)));
+  if (threads < 1 || threads > 1024) throw std::invalid_argument("threads must be in [1, 1024]");
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
+  const int32_t* R = rows.data();
+  std::vector<rp::State> states(N);
+  for (size_t i = 0; i < N; ++i) {
+    const std::string err = rp::check_row(R + i * rp::kRowWidth);
+    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
+    states[i] = rp::from_row(R + i * rp::kRowWidth);
+  }
+  std::unique_ptr<int64_t[]> out(new int64_t[N * T > 0 ? N * T : 1]);
+  int64_t* O = out.get();
+  std::string error;
+  {
+    nb::gil_scoped_release release;
+    std::atomic<size_t> next{0};
+    std::mutex mu;
+    const size_t total = N * T;
+    auto work = [&]() {
+      try {
+        for (;;) {
+          const size_t q = next.fetch_add(1);
+          if (q >= total) break;
+          O[q] = rp::solve(self.p, goals[q % T]->g, states[q / T], false, max_nodes).cost;
+        }
+      } catch (const std::exception& exc) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (error.empty()) error = exc.what();
+        next.store(total);
+      }
+    };
+    const int nt = int(std::min<size_t>(size_t(threads), std::max<size_t>(total, 1)));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(work);
+    work();
+    for (auto& th : pool) th.join();
+  }
+  if (!error.empty()) throw std::runtime_error(error);
+  int64_t* data = out.release();
+  nb::capsule owner(data, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
+}
+
+int64_t heuristic(const RestaurantPyProblem& self, std::vector<int32_t> row, const RestaurantPyGoal* goal) {
+  check_goal_owner(self, goal);
+  return rp::heuristic(self.p, goal->g, checked_state(row, "state"));
+}
+
+}  // namespace antplan_restaurant_binding
+
+using namespace antplan_restaurant_binding;
+
+NB_MODULE(_restaurant, m) {
+  m.doc() = "antplan restaurant exact planner: A* over (move + action) macro steps (C++17).";
+  m.def("abi_version", []() { return kAbiVersion; }, "Version of this module's Python ABI.");
+  m.attr("DEFAULT_MAX_NODES") = kDefaultMaxNodes;
+  m.attr("ROW_WIDTH") = rp::kRowWidth;
+
+  nb::class_<RestaurantPyGoal>(m, "Goal", "A goal compiled for one Problem (create with Problem.goal).")
+      .def_prop_ro("candidates", [](const RestaurantPyGoal& g) { return int(g.g.candidates); });
+
+  nb::class_<RestaurantPyProblem>(m, "Problem", "One environment's move costs (validated on creation).")
+      .def(
+          "__init__",
+          [](RestaurantPyProblem* self, I64Mat cost) {
+            if (cost.shape(0) != size_t(rp::kPlaces) || cost.shape(1) != size_t(rp::kPlaces))
+              throw std::invalid_argument("move cost matrix must be 14 x 14");
+            new (self) RestaurantPyProblem{rp::Problem(cost.data())};
+          },
+          "cost"_a)
+      .def("goal", &make_goal, "at"_a, "hand_free"_a, "water"_a, "coffee"_a, "empty"_a,
+           "clean"_a, "dirty"_a, "clear"_a, "sandwich"_a, "fruit"_a, "machine"_a,
+           nb::keep_alive<0, 1>(),
+           "Compile a goal: per object its goal container (-1 = none), object masks, the\n"
+           "container mask to clear, the transients and the tank (-1 any, 0 dry, 1 water).")
+      .def("solve", &solve, "state"_a, "goal"_a, "want_plan"_a = true,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Optimal plan: (cost, [(op, a, b, c), ...], expanded, generated); cost -1 if\n"
+           "unsolvable, -2 if the node limit was hit. state: 20 integers (where[12], robot,\n"
+           "held, dirty, water, coffee, machine_water, sandwich, fruit).")
+      .def("costs", &costs, "states"_a, "goals"_a, "threads"_a = 1,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Optimal costs (states, goals) int64 (-1 unsolvable, -2 node limit); the GIL is\n"
+           "released and the work is split over `threads` threads.")
+      .def("heuristic", &heuristic, "state"_a, "goal"_a,
+           "The search's admissible estimate of a state (-1: a detected dead end).");
+}

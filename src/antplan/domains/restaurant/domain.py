@@ -1,0 +1,100 @@
+"""The restaurant as a :class:`~antplan.core.domain.Domain` (registered as ``restaurant``)."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from antplan.core.domain import PlannerSpec
+from antplan.core.io import Fields
+from antplan.core.types import Action
+from antplan.domains.restaurant.candidates import GENERATORS as CANDIDATE_GENERATORS
+from antplan.domains.restaurant.config import RestaurantConfig
+from antplan.domains.restaurant.generate import generate
+from antplan.domains.restaurant.state import State
+from antplan.domains.restaurant.tasks import Task
+from antplan.domains.restaurant.world import GROUND_ACTIONS, Env
+
+PLANNERS: dict[str, PlannerSpec] = {
+    "native": PlannerSpec(
+        "antplan.domains.restaurant.planners.native",
+        "NativePlanner",
+        "C++ exact A* (extension)",
+    ),
+    "python": PlannerSpec(
+        "antplan.domains.restaurant.planners.reference",
+        "ReferencePlanner",
+        "pure-Python exact search (reference)",
+    ),
+}
+
+
+class _Graph:
+    """The graph encoder of :mod:`antplan.domains.restaurant.graph`, imported on first use."""
+
+    _NAMES = {
+        "feature_schema_version": "FEATURE_SCHEMA_VERSION",
+        "n_features": "N_FEATURES",
+        "state_graph": "state_graph",
+        "state_graphs": "state_graphs",
+        "single_state_graph": "single_state_graph",
+    }
+
+    def __getattr__(self, name: str) -> Any:
+        if name not in self._NAMES:
+            raise AttributeError(name)
+        module = importlib.import_module("antplan.domains.restaurant.graph")
+        return getattr(module, self._NAMES[name])
+
+
+class Restaurant:
+    """A kitchen and a serving room, 13 containers, 12 objects (the ICRA 2025 follow-up)."""
+
+    name = "restaurant"
+    candidate_generators = CANDIDATE_GENERATORS
+    """Name -> (default K, description) of the candidate generators (``--candidates``)."""
+    graph = _Graph()
+    fd_search = "astar(max([lmcut(),ipdb()]))"
+    """hmax cannot finish the coffee tasks in time and LM-cut alone some solid ones; the max of
+    two admissible heuristics is admissible, and iPDB without a time bound is deterministic."""
+    max_ground_actions = len(GROUND_ACTIONS)  # 641, the same in every restaurant
+
+    def default_config(self) -> RestaurantConfig:
+        return RestaurantConfig()
+
+    def config_from_json(self, data: dict) -> RestaurantConfig:
+        return RestaurantConfig.from_json(data)
+
+    def generate(self, seed: int, config: RestaurantConfig | None = None) -> Env:
+        return generate(seed, config)
+
+    def env_from_json(self, data: dict) -> Env:
+        return Env.from_json(data)
+
+    def parse_task(self, text: str) -> Task:
+        return Task.parse(text)
+
+    def task_from_json(self, data: dict) -> Task:
+        Fields(data)  # a non-object gets the usual one-line error
+        return Task.from_json(data)
+
+    def planners(self) -> Mapping[str, PlannerSpec]:
+        return PLANNERS
+
+    def render_png(
+        self, path, env: Env, state: State, actions: Sequence[Action] = (), title: str = "auto"
+    ) -> Any:
+        from antplan.domains.restaurant.render import render_png
+
+        return render_png(path, env, state, actions, title=title)
+
+    def render_sequence(
+        self, path, env: Env, panels: Sequence, title: str | None = None, columns: int = 4
+    ) -> None:
+        from antplan.domains.restaurant.render import render_sequence
+
+        render_sequence(path, env, panels, columns=columns, title=title)
+
+
+DOMAIN = Restaurant()

@@ -1,0 +1,233 @@
+"""The restaurant's native exact planner: C++ A* over macro steps (``antplan._restaurant``).
+
+:class:`NativePlanner` (registry name ``native``) solves the restaurant PDDL task optimally
+(the same costs as Fast Downward; native/restaurant.cpp gives the optimality argument). Batches
+release the GIL and may share the work among ``threads`` C++ threads:
+
+* ``solve_many(env, state, goals) -> (G,) int64``: one state's task costs (V_AP's inner loop),
+* ``cost_matrix(env, states, goals) -> (N, G) int64``,
+
+-1 where a goal is unsolvable. The compiled environment and goals are cached in ``env.memo``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from antplan.core.errors import AntplanError
+from antplan.core.types import Action, Capability, Goal, PlanResult, Status
+from antplan.domains.restaurant import model as m
+from antplan.domains.restaurant.state import State
+from antplan.domains.restaurant.world import Env
+
+REBUILD_HINT = (
+    "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
+)
+ABI_VERSION = 1
+
+try:
+    from antplan import _restaurant
+except ImportError as _exc:  # pragma: no cover - exercised only without a build
+    _restaurant = None
+    _IMPORT_ERROR = str(_exc)
+else:
+    _IMPORT_ERROR = ""
+    if _restaurant.abi_version() != ABI_VERSION:  # pragma: no cover - a stale build
+        _IMPORT_ERROR = f"antplan._restaurant has ABI {_restaurant.abi_version()}"
+        _restaurant = None
+
+_PROBLEM_KEY = "native.problem"
+_GOALS_KEY = "native.goals"
+_MAX_CACHED_GOALS = 20_000
+
+# Step codes of the C++ planner (enum Op in native/restaurant.hpp) -> action tuples.
+_NAMED = {
+    3: "fill",
+    5: "pour",
+    6: "drain",
+    7: "make-coffee",
+    8: "wash",
+}
+_SPREAD: Action = ("apply-spread", "bread", "orangespread", "knife1")
+_FRUIT: Action = ("make-fruit-bowl", "apple", "bowl1", "knife1")
+
+
+def native_module():
+    """The extension module, or :class:`AntplanError` saying how to rebuild it."""
+    if _restaurant is None:
+        raise AntplanError(
+            "the restaurant planner extension antplan._restaurant is not available "
+            f"({_IMPORT_ERROR}); " + REBUILD_HINT
+        )
+    return _restaurant
+
+
+def compile_env(env: Env):
+    """The environment's move costs compiled for the C++ planner (validated; cached)."""
+    prob = env.memo.get(_PROBLEM_KEY)
+    if prob is None:
+        mod = native_module()
+        cost = np.asarray(env.move_cost)
+        if cost.shape != (m.N_PLACES, m.N_PLACES) or not np.issubdtype(cost.dtype, np.integer):
+            raise AntplanError(
+                f"move_cost: expected a {m.N_PLACES} x {m.N_PLACES} integer matrix, got "
+                f"shape {cost.shape} dtype {cost.dtype}"
+            )
+        try:
+            prob = mod.Problem(np.ascontiguousarray(cost, dtype=np.int64))
+        except (ValueError, TypeError) as exc:
+            raise AntplanError(f"environment {env.seed}: move_cost: {exc}") from None
+        env.memo[_PROBLEM_KEY] = prob
+    return prob
+
+
+def compile_goal(env: Env, goal: Goal):
+    """The goal compiled for the C++ planner (checked by ``env.goal_spec``; cached)."""
+    if not isinstance(goal, Goal):
+        raise AntplanError(f"goal: expected a Goal, got {type(goal).__name__}")
+    goals = env.memo.setdefault(_GOALS_KEY, {})
+    handle = goals.get(goal)
+    if handle is None:
+        prob = compile_env(env)
+        spec = env.goal_spec(goal)
+        at = np.full(m.N_OBJECTS, -1, dtype=np.int32)
+        for o, c in spec.at:
+            at[o] = c
+        machine = -1 if spec.machine is None else int(spec.machine)
+        try:
+            handle = prob.goal(
+                at, spec.hand_free, spec.water, spec.coffee, spec.empty, spec.clean,
+                spec.dirty, spec.clear, spec.sandwich, spec.fruit, machine,
+            )  # fmt: skip
+        except ValueError as exc:
+            raise AntplanError(f"goal {goal}: {exc}") from None
+        if len(goals) >= _MAX_CACHED_GOALS:
+            goals.clear()
+        goals[goal] = handle
+    return handle
+
+
+def state_row(state: State) -> list[int]:
+    """The 20 integers of a state as the C++ side reads them (``ROW_WIDTH``)."""
+    return [
+        *state.where,
+        state.robot,
+        state.held,
+        state.dirty,
+        state.water,
+        state.coffee,
+        int(state.machine_water),
+        int(state.sandwich),
+        int(state.fruit),
+    ]
+
+
+def state_rows(env: Env, states: Sequence[State]) -> np.ndarray:
+    """``(N, 20)`` int32 rows of checked states."""
+    rows = []
+    for s in states:
+        if not isinstance(s, State):
+            raise AntplanError(f"states: expected restaurant States, got {type(s).__name__}")
+        rows.append(state_row(s))
+    try:
+        out = np.array(rows, dtype=np.int64).reshape(len(rows), 20)
+    except (OverflowError, TypeError, ValueError) as exc:
+        raise AntplanError(f"states: expected integer fields ({exc})") from None
+    if out.size and (out.min() < -1 or out.max() >= 1 << m.N_OBJECTS):
+        for s in states:
+            env.check_state(s)
+    return np.ascontiguousarray(out, dtype=np.int32)
+
+
+def step_action(op: int, a: int, b: int, c: int) -> Action:
+    """One C++ step ``(op, a, b, c)`` as the action tuple ``Env.apply`` takes."""
+    if op == 0:
+        return ("move", m.PLACES[a], m.PLACES[b])
+    if op in (1, 2):
+        return ("pick" if op == 1 else "place", m.OBJECTS[a], m.CONTAINERS[b])
+    if op == 4:
+        return ("refill", m.OBJECTS[a], m.OBJECTS[b], m.CONTAINERS[c])
+    if op == 9:
+        return _SPREAD
+    if op == 10:
+        return _FRUIT
+    return (_NAMED[op], m.OBJECTS[a])
+
+
+class NativePlanner:
+    """The C++ exact planner behind the :class:`~antplan.core.types.Planner` protocol.
+
+    ``threads``: C++ threads of the batch calls; ``max_nodes``: A* expansions per problem
+    before giving up (``solve``: OUT_OF_MEMORY; batches: :class:`AntplanError`).
+    """
+
+    name = "native"
+    capabilities = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
+
+    def __init__(self, threads: int = 1, max_nodes: int | None = None):
+        mod = native_module()
+        if not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 1024:
+            raise AntplanError(f"native option 'threads': expected 1-1024, got {threads!r}")
+        limit = mod.DEFAULT_MAX_NODES if max_nodes is None else max_nodes
+        if not isinstance(limit, (int, np.integer)) or isinstance(limit, bool) or limit < 1:
+            raise AntplanError(f"native option 'max_nodes': expected >= 1, got {max_nodes!r}")
+        self.threads, self.max_nodes = int(threads), int(limit)
+
+    def __repr__(self) -> str:
+        return f"NativePlanner(threads={self.threads}, max_nodes={self.max_nodes})"
+
+    def _run(self, env: Env, state: State, goal: Goal, want_plan: bool) -> tuple:
+        prob, handle = compile_env(env), compile_goal(env, goal)
+        if not isinstance(state, State):
+            raise AntplanError(f"state: expected a restaurant State, got {type(state).__name__}")
+        try:
+            return prob.solve(state_row(state), handle, want_plan, self.max_nodes)
+        except (ValueError, TypeError) as exc:
+            env.check_state(state)  # the friendlier message, with object names
+            raise AntplanError(f"state: {exc}") from None
+
+    def solve(self, env: Env, state: State, goal: Goal) -> PlanResult:
+        """Optimal plan from ``state`` to ``goal`` (SOLVED, UNSOLVABLE or OUT_OF_MEMORY)."""
+        t0 = time.perf_counter()
+        cost, steps, expanded, generated = self._run(env, state, goal, True)
+        stats = {"expanded": expanded, "generated": generated}
+        if cost == -2:
+            stats["message"] = f"search node limit ({self.max_nodes}) exceeded"
+            return PlanResult(Status.OUT_OF_MEMORY, stats=stats)
+        if cost < 0:
+            return PlanResult(Status.UNSOLVABLE, stats=stats)
+        actions = tuple(step_action(*st) for st in steps)
+        stats["seconds"] = time.perf_counter() - t0
+        return PlanResult(Status.SOLVED, int(cost), actions, stats)
+
+    def cost(self, env: Env, state: State, goal: Goal) -> int:
+        """Optimal cost only (-1 if unsolvable)."""
+        cost = self._run(env, state, goal, False)[0]
+        if cost == -2:
+            raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
+        return int(cost)
+
+    def heuristic(self, env: Env, state: State, goal: Goal) -> int:
+        """The search's admissible estimate of ``state`` (-1 marks a detected dead end)."""
+        env.check_state(state)
+        return int(compile_env(env).heuristic(state_row(state), compile_goal(env, goal)))
+
+    def cost_matrix(self, env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+        """Optimal costs ``(len(states), len(goals))`` int64, -1 where unsolvable."""
+        prob = compile_env(env)
+        handles = [compile_goal(env, g) for g in goals]
+        rows = state_rows(env, list(states))
+        try:
+            out = prob.costs(rows, handles, self.threads, self.max_nodes)
+        except ValueError as exc:
+            raise AntplanError(str(exc)) from None
+        if (out == -2).any():
+            raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
+        return out
+
+    def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
+        """Optimal costs ``(len(goals),)`` of ``goals`` from ``state``."""
+        return self.cost_matrix(env, [state], goals)[0]

@@ -1,0 +1,122 @@
+"""The oracle's fast paths give its unpruned decisions exactly: batched (cost, end) plans of
+the candidates, and branch and bound on the exact V_AP with the planner's lower bounds."""
+
+import numpy as np
+import pytest
+
+from antplan.anticipation import planners as pl
+from antplan.anticipation.cost import task_costs
+from antplan.anticipation.planners import _solve, make_planner
+from antplan.domains.blockworld import WorldConfig, generate
+from antplan.planning import get_planner
+
+
+class Plain:
+    """The native planner without its batch capabilities (``plan_ends``, ``lower_bounds``):
+    the unpruned reference path."""
+
+    def __init__(self, inner):
+        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities
+
+    def solve(self, env, state, goal):
+        return self.inner.solve(env, state, goal)
+
+    def solve_many(self, env, state, goals):
+        return self.inner.solve_many(env, state, goals)
+
+    def cost_matrix(self, env, states, goals):
+        return self.inner.cost_matrix(env, states, goals)
+
+
+def _sequences(seeds, steps, config=None):
+    """Decisions along oracle sequences: (env, state, task) with the state the oracle reached."""
+    for seed in seeds:
+        env = generate(seed, config) if config is not None else generate(seed)
+        rng = np.random.default_rng(seed + 11)
+        for _ in range(steps):
+            yield env, env.random_state(rng), env.tasks[int(rng.integers(len(env.tasks)))][0]
+
+
+@pytest.mark.parametrize(
+    ("generator", "config"),
+    [("wide:1", None), ("clear:1", None), ("alg1", None), ("wide:1", WorldConfig(cost_scale=25))],
+)
+def test_fast_oracle_decides_exactly_as_the_unpruned_one(generator, config):
+    native = get_planner("native")
+    fast = make_planner("oracle-ap", generator=generator)
+    slow = make_planner("oracle-ap", Plain(native), generator=generator)
+    deviated = 0
+    for env, state, task in _sequences((20000, 20001, 20002, 20003, 20004), 20, config):
+        a, b = fast(env, state, task), slow(env, state, task)
+        assert (a.end_state, a.actions, a.cost) == (b.end_state, b.actions, b.cost)
+        assert a.stats == b.stats  # candidates, chosen and both estimates, bit for bit
+        deviated += a.stats.get("chosen", 0) > 0
+    if generator != "alg1":
+        assert deviated >= 3  # not vacuous: the choice did move away from the myopic state
+
+
+def test_ties_keep_the_first_index_as_unpruned():
+    """Equal totals everywhere: the bounded path must keep state 0 (the unpruned rule)."""
+    env = generate(20000)
+    state = env.random_state(np.random.default_rng(0))
+    est = pl.exact_estimator()
+    states = [state] * 6
+    values = _solve_values(env, states)
+    out = pl._bounded_exact(est, env, states, np.zeros(6))
+    assert np.array_equal(out, values)
+
+
+def _solve_values(env, states):
+    from antplan.anticipation.cost import anticipatory_cost
+
+    return anticipatory_cost(env, states)
+
+
+def test_lower_bounds_are_admissible():
+    native = get_planner("native")
+    for seed in (20000, 20003):
+        env = generate(seed)
+        rng = np.random.default_rng(seed)
+        states = [env.random_state(rng) for _ in range(40)]
+        goals = [t.goal() for t, _ in env.tasks]
+        lb = native.lower_bounds(env, states, goals)
+        exact = task_costs(env, states)
+        assert (lb >= 0).all() and (lb <= exact).all()
+        assert (lb > 0).mean() > 0.5  # not vacuous
+
+
+def test_plan_ends_are_the_solved_plans_ends():
+    native = get_planner("native")
+    ap = make_planner("oracle-ap", generator="wide:1")
+    checked = 0
+    for env, state, task in _sequences((20000, 20002), 6):
+        _, cands = ap.candidates(env, state, task)
+        batch = native.plan_ends(env, state, cands)
+        for cand, (cost, end) in zip(cands, batch, strict=True):
+            ref = _solve(native, env, state, env.state_goal(cand), False)
+            assert (cost, end) == (ref[0], ref[2])
+            checked += 1
+    assert checked > 100
+
+
+def test_learned_ap_costs_from_the_batch_match_the_goal_costs():
+    """ap's candidate plan costs from ``plan_ends`` equal solve_many's on the exact goals."""
+    inner = pl.exact_estimator()
+
+    def learned(env, states):  # not flagged exact: no bounds, scored at the candidates
+        return inner(env, states)
+
+    native = get_planner("native")
+    fast = make_planner("ap", learned, generator="wide:1")
+    slow = make_planner("ap", learned, Plain(native), generator="wide:1")
+    deviated = 0
+    for env, state, task in _sequences((20000, 20001, 20002, 20003, 20004), 16):
+        a, b = fast(env, state, task), slow(env, state, task)
+        assert (a.end_state, a.actions, a.cost, a.stats) == (
+            b.end_state,
+            b.actions,
+            b.cost,
+            b.stats,
+        )
+        deviated += a.stats.get("chosen", 0) > 0
+    assert deviated >= 3
