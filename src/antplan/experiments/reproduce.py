@@ -237,10 +237,6 @@ def reproduce(
     summary = write_report(out / "results", out / "report")
     timings["report"] = time.perf_counter() - t
     write_json_atomic(out / "timings.json", timings)
-    log.info(
-        "scale %s in %s: %s",
-        scale.name,
-        out,
-        ", ".join(f"{k} {v:.1f} s" for k, v in timings.items()),
-    )
+    said = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
+    log.info("scale %s in %s: %s", scale.name, out, said)
     return summary

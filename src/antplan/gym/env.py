@@ -82,11 +82,30 @@ class _Plan:
         self.cost, self.actions, self.end = cost, actions, end
 
 
-def _check_positive(**options: Any) -> None:
-    """Each option must be a positive integer (one-line error naming the first that is not)."""
-    for name, value in options.items():
+def _check_options(mode: str, render_mode: str | None, **positive: Any) -> None:
+    """``mode`` and ``render_mode`` known, each of ``positive`` a positive integer (one-line
+    error naming the first option that is not)."""
+    if mode not in MODES:
+        raise AntplanError(f"option 'mode': expected one of {', '.join(MODES)}, got {mode!r}")
+    if render_mode not in (None, "rgb_array"):
+        raise AntplanError(f"option 'render_mode': expected rgb_array, got {render_mode!r}")
+    for name, value in positive.items():
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise AntplanError(f"option '{name}': expected a positive integer, got {value!r}")
+
+
+def _episodes(seeds, length: int, seed: int, world, domain: str, backend: str):
+    """The experiment configuration the episodes' environments, starts and tasks come from."""
+    return ExperimentConfig(
+        envs=seed_range(seeds),
+        sequences=1,
+        length=length,
+        policies=("myopic",),
+        seed=seed,
+        world=world,
+        domain=domain,
+        backend=backend,
+    )
 
 
 def _actions(actions) -> tuple[Action, ...]:
@@ -156,14 +175,12 @@ class AntplanEnv(gymnasium.Env):
         render_mode: str | None = None,
         validate: bool = False,
     ):
-        if mode not in MODES:
-            raise AntplanError(f"option 'mode': expected one of {', '.join(MODES)}, got {mode!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise AntplanError(f"option 'render_mode': expected rgb_array, got {render_mode!r}")
         self.domain = get_domain(domain)
         if max_actions is None:  # the domain's bound on its ground actions (blockworld: 512)
             max_actions = int(getattr(self.domain, "max_ground_actions", 512))
-        _check_positive(
+        _check_options(
+            mode,
+            render_mode,
             max_prep_steps=max_prep_steps,
             max_candidates=max_candidates,
             max_actions=max_actions,
@@ -176,21 +193,11 @@ class AntplanEnv(gymnasium.Env):
         self.prepare, self.max_prep_steps = bool(prepare), max_prep_steps
         self.max_candidates, self.candidate_costs = max_candidates, bool(candidate_costs)
         self.max_actions, self.max_task_steps = max_actions, max_task_steps
-        self.robot_node = bool(robot_node)
-        self.validate = bool(validate)
+        self.robot_node, self.validate = bool(robot_node), bool(validate)
         self.max_state_width = max_state_width
         self.task_shape = (max_goal_atoms, 1 + max_arity)
         backend = backend or default_planner_name(domain)
-        self.config = ExperimentConfig(
-            envs=seed_range(seeds),
-            sequences=1,
-            length=length,
-            policies=("myopic",),
-            seed=experiment_seed,
-            world=world,
-            domain=domain,
-            backend=backend,
-        )
+        self.config = _episodes(seeds, length, experiment_seed, world, domain, backend)
         self.planner = get_planner(backend, domain=domain)
         # the planner's one-call decision step (myopic plan + Alg. 1), unless plans are checked
         fast = mode == "decision" and not self.validate
