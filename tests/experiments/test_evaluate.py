@@ -292,3 +292,12 @@ def test_reproduce_config_reaches_every_stage_and_retraining_is_byte_identical(t
     )
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "colour_match" in err[0] and not (tmp_path / "x").exists()
+
+
+def test_a_family_mix_in_a_domain_without_one_is_refused_before_any_work(tmp_path):
+    from antplan.cli import main
+
+    out = tmp_path / "r"
+    args = ["evaluate", "--task-mix", "family", "--policies", "myopic"]
+    assert main([*args, "--envs", "20000:20001", "--sequences", "1", "-o", str(out)]) == 2
+    assert not out.exists()

@@ -175,9 +175,11 @@ class ExperimentConfig:
         self._check_beyond_alg1()
         if self.task_mix not in MIXES:
             raise ConfigError("task_mix", self.task_mix, f"expected one of {', '.join(MIXES)}")
-        mix = getattr(self.generate(lo), "sequence_tasks", None) if self.task_mix != "ptau" else 1
-        if mix is None or (callable(mix) and mix(_rng0(), 1) is None):
-            raise ConfigError("task_mix", "family", f"the {self.domain} domain has no family mix")
+        if self.task_mix != "ptau":  # draw_sequence's own check, before any work starts
+            try:
+                draw_sequence(self.generate(lo), np.random.default_rng(0), 1, self.task_mix)
+            except AntplanError as exc:
+                raise ConfigError("task_mix", self.task_mix, str(exc)) from None
         listed = ",".join(self.policies)
         unknown = [p for p in self.policies if p not in ALL_POLICIES]
         if unknown or not self.policies or len(set(self.policies)) != len(self.policies):
@@ -258,10 +260,6 @@ class ExperimentConfig:
 
 
 # -- seeds ------------------------------------------------------------------------------------
-def _rng0() -> np.random.Generator:
-    return np.random.default_rng(0)
-
-
 def sequence_streams(cfg: ExperimentConfig, env_seed: int, sequence: int):
     """(start-state, task, preparation) generators of one sequence (the same for all policies)."""
     ss = np.random.SeedSequence([int(cfg.seed), int(env_seed), int(sequence), _TAG])
