@@ -9,23 +9,7 @@ from antplan.anticipation.cost import task_costs
 from antplan.anticipation.planners import _solve, make_planner
 from antplan.domains.blockworld import WorldConfig, generate
 from antplan.planning import get_planner
-
-
-class Plain:
-    """The native planner without its batch capabilities (``plan_ends``, ``lower_bounds``):
-    the unpruned reference path."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities
-
-    def solve(self, env, state, goal):
-        return self.inner.solve(env, state, goal)
-
-    def solve_many(self, env, state, goals):
-        return self.inner.solve_many(env, state, goals)
-
-    def cost_matrix(self, env, states, goals):
-        return self.inner.cost_matrix(env, states, goals)
+from planner_helpers import Plain
 
 
 def _sequences(seeds, steps, config=None):

@@ -12,14 +12,21 @@ from antplan.core.io import read_json, write_json_atomic
 from antplan.experiments.evaluate import COLUMNS
 from antplan.experiments.readme import (
     BLOCKS,
+    RECORDS,
     block,
     make_record,
+    record_key,
     render_docs,
     render_readme,
     replace_block,
     stale_blocks,
 )
-from antplan.experiments.report import json_finite, summarise
+from antplan.experiments.report import (
+    json_finite,
+    published_figures,
+    published_keys,
+    summarise,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 RECORD = ROOT / "docs" / "results" / "summary-paper.json"
@@ -28,20 +35,26 @@ SCRIPT = ROOT / "scripts" / "readme_results.py"
 
 def test_readme_and_docs_blocks_match_the_committed_record():
     """Regenerate with ``python scripts/readme_results.py record runs/paper`` after a
-    paper-scale ``antplan reproduce``, then ``python scripts/readme_results.py render``."""
+    paper-scale ``antplan reproduce`` (and ``record runs/restaurant-paper`` after
+    ``antplan reproduce --domain restaurant --scale paper -o runs/restaurant-paper``), then
+    ``python scripts/readme_results.py render``. A record not committed yet (not the
+    blockworld's) leaves its blocks unchecked."""
     assert RECORD.is_file(), f"{RECORD} is missing: record a paper-scale run (see docstring)"
-    assert stale_blocks(read_json(RECORD), ROOT) == []
+    records = {k: read_json(ROOT / rel) for k, rel in RECORDS.items() if (ROOT / rel).is_file()}
+    assert all(record_key(r) == k for k, r in records.items())
+    assert stale_blocks(records, ROOT) == []
 
 
-def _smoke_run(folder: Path) -> Path:
-    """A reproduce-like folder at smoke size (2 envs x 3 sequences x 4 tasks) with a summary
-    of hand-made rows, so that the record and its blocks come from real report code."""
+def _smoke_run(folder: Path, domain: str | None = None, length: int = 4) -> Path:
+    """A reproduce-like folder at smoke size (2 envs x 3 sequences x ``length`` tasks) with a
+    summary of hand-made rows, so that the record and its blocks come from real report code;
+    ``domain``: the run's (its scale.json and published figures; None: the blockworld's)."""
     rng = np.random.default_rng(0)
     cols = {k: [] for k in COLUMNS}
     for p in ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep"):
         for e in (20000, 20001):
             for s in range(3):
-                for i in range(4):
+                for i in range(length):
                     prep = 3000 if "prep" in p and i == 0 else 0
                     row = (e, s, i, p, "A:red", int(rng.integers(200, 1800)), prep, 0.001, 0.0)
                     for k, v in zip(cols, (*row, int(rng.integers(1, 6)), False), strict=True):
@@ -49,11 +62,18 @@ def _smoke_run(folder: Path) -> Path:
     rows = {
         k: np.array(v, dtype=object if k in ("planner", "task") else None) for k, v in cols.items()
     }
-    write_json_atomic(folder / "report" / "summary.json", json_finite(summarise(rows)))
+    if domain is None:
+        summary = summarise(rows)
+    else:  # as antplan report writes a domain's summary
+        published = published_figures(domain)
+        summary = {**summarise(rows, published), **published_keys(domain, published)}
+    write_json_atomic(folder / "report" / "summary.json", json_finite(summary))
     write_json_atomic(
         folder / "timings.json", {"datagen": 0.2, "train": 3.3, "evaluate": 0.2, "report": 0.8}
     )
-    scale = {"name": "smoke", "eval_envs": [20000, 20002], "sequences": 3, "length": 4}
+    scale = {"name": "smoke", "eval_envs": [20000, 20002], "sequences": 3, "length": length}
+    if domain is not None:
+        scale["domain"] = domain
     write_json_atomic(folder / "scale.json", scale)
     quality = {
         "val": {
@@ -66,11 +86,14 @@ def _smoke_run(folder: Path) -> Path:
 
 
 def _tree(root: Path) -> None:
-    """README.md and docs/results.md with marker blocks (empty) around prose."""
-    for name, (rel, _) in BLOCKS.items():
+    """README.md and the docs pages with their marker blocks (empty) around prose."""
+    files: dict[str, list[str]] = {}
+    for name, (_, rel, _) in BLOCKS.items():
+        files.setdefault(rel, []).append(f"<!-- {name}:begin -->\n<!-- {name}:end -->\n")
+    for rel, blocks in files.items():
         path = root / rel
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(f"# Title\n\nprose\n\n<!-- {name}:begin -->\n<!-- {name}:end -->\n\nmore\n")
+        path.write_text("# Title\n\nprose\n\n" + "\nprose\n\n".join(blocks) + "\nmore\n")
 
 
 def test_the_script_renders_blocks_that_then_check_clean_and_catch_a_change(tmp_path):
@@ -103,6 +126,7 @@ def test_the_readme_block_states_the_record_s_figures(tmp_path):
     record = make_record(_smoke_run(tmp_path))
     by = {e["planner"]: e for e in record["summary"]["table"]}
     text = render_readme(record)
+    assert text.startswith("`antplan reproduce --scale smoke`: ") and "| paper |\n" in text
     for p in ("myopic", "ap", "prep-myopic"):
         assert (
             f"{by[p]['avg_cost']:.1f} [{by[p]['avg_cost_lo']:.1f}, {by[p]['avg_cost_hi']:.1f}]"
@@ -139,3 +163,57 @@ def test_a_missing_run_file_is_one_error_line(tmp_path):
     )
     assert done.returncode == 2 and not (tmp_path / "r.json").exists()
     assert done.stderr.count("\n") == 1 and "timings.json: no such file" in done.stderr
+
+
+def test_the_restaurant_block_states_the_record_s_figures_and_the_follow_up(tmp_path):
+    record = make_record(_smoke_run(tmp_path, "restaurant", length=8))
+    assert (
+        record_key(record) == "restaurant-paper"
+        and record_key(make_record(_smoke_run(tmp_path / "bw"))) == "paper"
+    )
+    summary = record["summary"]
+    by = {e["planner"]: e for e in summary["table"]}
+    text = render_readme(record)
+    assert text.startswith("`antplan reproduce --domain restaurant --scale smoke`: ")
+    assert "| last half | follow-up |\n" in text and "| paper |" not in text
+    for p in ("myopic", "ap", "prep-ap"):
+        assert (
+            f"{by[p]['avg_cost']:.1f} [{by[p]['avg_cost_lo']:.1f}, {by[p]['avg_cost_hi']:.1f}]"
+            in text
+        )
+    # the follow-up gives reductions only: shown alone, positive as "vs myopic" is
+    rows = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
+    assert rows["| A.P."].endswith(" | 31.5 % |") and rows["| Prep + A.P."].endswith(" | 42.5 % |")
+    assert rows["| N.L. Myopic"].endswith(" |  |")
+    assert 'Column "follow-up": its reported cost reduction against myopic' in text
+    assert f"Follow-up figures: {summary['published_source']}." in text
+    assert summary["published_source"].startswith("Talukder")
+    assert "8 tasks" in text and "tasks 5-8" in text and "As in the paper" not in text
+    docs = render_docs(record)
+    assert docs.startswith("`antplan reproduce --domain restaurant --scale smoke`: ")
+    assert "| Follow-up avg cost | Follow-up improvement |" in docs
+
+
+def test_blocks_whose_record_is_absent_are_skipped_until_it_is_there(tmp_path):
+    root = tmp_path / "repo"
+    _tree(root)
+    write_json_atomic(root / RECORDS["paper"], make_record(_smoke_run(tmp_path / "bw")))
+    py = [sys.executable, str(SCRIPT), "render", "--root", str(root)]
+    done = subprocess.run(py, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "skipped restaurant-results, restaurant-results-table" in done.stdout
+    assert block((root / "README.md").read_text(), "restaurant-results") == ""
+    assert block((root / "README.md").read_text(), "results") != ""
+    assert subprocess.run([*py, "--check"], capture_output=True).returncode == 0
+    restaurant = make_record(_smoke_run(tmp_path / "rs", "restaurant", length=8))
+    write_json_atomic(root / RECORDS["restaurant-paper"], restaurant)
+    assert stale_blocks(restaurant, root) == [
+        "README.md: restaurant-results",
+        "docs/results-restaurant.md: restaurant-results-table",
+    ]
+    assert subprocess.run([*py, "--check"], capture_output=True).returncode == 1
+    assert subprocess.run(py, capture_output=True).returncode == 0
+    assert subprocess.run([*py, "--check"], capture_output=True).returncode == 0
+    assert block((root / "README.md").read_text(), "restaurant-results") == render_readme(
+        restaurant
+    )

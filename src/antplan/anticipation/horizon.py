@@ -57,7 +57,7 @@ def _rollout_fronts(
             for t in seq:
                 if (s, t) not in memo:
                     c, _, end = _solve(backend, env, s, env.tasks[t][0].goal())
-                    memo[(s, t)] = (c, end)
+                    memo[(s, t)] = (c, env.settle(end))  # the next task meets it settled
                 c, s = memo[(s, t)]
                 costs[i, m] += c
             row.append(s)

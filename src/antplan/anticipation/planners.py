@@ -14,7 +14,8 @@ for capabilities, never by name.
   batch (exact goal states, :func:`~antplan.planning.base.solve_many`), one estimator batch
   for ``ValueEstimator(s')``, argmin of the sum (Eq. 2 with the learned V_AP); ties go to the
   myopic end state, whose plan is then executed as is. Otherwise only the chosen candidate is
-  planned for its actions.
+  planned for its actions. Every state is estimated as the next task starts from it,
+  ``env.settle(s')`` (the identity in the blockworld).
 * ``oracle-ap``: the same with the exact V_AP (Eq. 3). Every candidate is planned and scored at
   the end state its plan actually reaches (the robot's place included), so the choice is exactly
   the argmin of V*_{s'}(s0) + V_AP(end state) over G_tau. A planner with ``plan_ends`` gives
@@ -45,6 +46,10 @@ from antplan.planning.simulate import simulate
 ValueEstimator = Callable[[Env, Sequence[State]], np.ndarray]
 """Anything ``est(env, states) -> float64 (N,)`` estimating V_AP (learned or exact)."""
 
+BEYOND_NODE_LIMIT = -2
+"""The cost a planner's ``plan_ends`` gives a candidate whose search exceeded its node limit:
+A.P. and the oracle leave that candidate out (a plan that rearranges many objects at once, in
+the restaurant's crowded states); every other failure is an error."""
 MAX_CANDIDATES = 5000
 """Most alternate goal states kept per decision (the ``limit`` of
 :meth:`~antplan.core.domain.Env.alternate_goal_states`)."""
@@ -60,6 +65,13 @@ ORACLES = ("oracle-ap", "oracle-prep", "oracle-h")
 """The policies that use exact planning values (no model, many more planner calls)."""
 LEARNED = ("ap", "prep-myopic", "prep-ap")
 """The policies that need a learned estimator (a model)."""
+
+
+ORACLE_PREP_ROUNDS = 200
+"""``oracle-prep``'s hill-climbing rounds (the paper's) when the learned policies anneal:
+annealing on the exact V_AP visits cluttered states (ten objects on one container) whose
+``clear`` task the exact planner cannot solve within its node limit, while hill-climbing only
+visits states along optimal task plans (docs/results-restaurant.md)."""
 
 
 @dataclass(frozen=True)
@@ -128,13 +140,14 @@ def _candidate_plans(
 ) -> list[tuple[int, tuple | None, State]]:
     """(cost, actions, end state) of the plan to every candidate as an exact goal; ``actions``
     None when the planner gave only (cost, end) in one batch (its ``plan_ends``, the plan its
-    ``solve`` finds: tests/anticipation/test_oracle_speedups.py)."""
+    ``solve`` finds: tests/anticipation/test_oracle_speedups.py). Cost
+    :data:`BEYOND_NODE_LIMIT` where the batch's search gave up (the caller leaves it out)."""
     batch = getattr(planner, "plan_ends", None)
     if batch is None:
         return [_solve(planner, env, state, env.state_goal(c), False) for c in cands]
     out = []
     for cost, end in batch(env, state, cands):
-        if cost < 0:
+        if cost < 0 and cost != BEYOND_NODE_LIMIT:
             raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
         out.append((int(cost), None, end))
     return out
@@ -146,7 +159,9 @@ def _candidate_costs(planner: Planner, env: Env, state: State, cands: Sequence[S
     batch = getattr(planner, "plan_ends", None)
     if batch is None:
         return exact_goal_costs(env, state, [env.state_goal(c) for c in cands], planner)
-    return np.array([p[0] for p in _candidate_plans(planner, env, state, cands)], dtype=np.int64)
+    costs = np.array([p[0] for p in _candidate_plans(planner, env, state, cands)], dtype=float)
+    costs[costs == BEYOND_NODE_LIMIT] = np.inf  # never chosen
+    return costs
 
 
 def _replan(planner: Planner, env: Env, state: State, cand: State, batch: tuple) -> tuple:
@@ -215,6 +230,44 @@ def _exact_rows(env: Env, states, costs, matrix: np.ndarray, rows: list, planner
     return float(np.min(costs[rows] + expected_cost(env, exact)))
 
 
+def _prunes(planner: Planner, estimator: ValueEstimator) -> bool:
+    """Whether the learned A.P. plans only the candidates that can decide its choice
+    (:func:`_pruned_costs`: a planner with ``target_bounds`` and ``plan_ends``, an estimator
+    that does not plan itself)."""
+    return (
+        getattr(planner, "target_bounds", None) is not None
+        and getattr(planner, "plan_ends", None) is not None
+        and getattr(estimator, "vap_backend", None) is None
+    )
+
+
+def _pruned_costs(
+    planner: Planner, env: Env, state: State, cands: Sequence[State], myopic_cost: int, wv
+) -> np.ndarray:
+    """Plan costs of the candidates (``[0]``: the myopic plan's) where they can decide
+    argmin(cost + ``wv``), by branch and bound: candidates in the order of their admissible
+    ``target_bounds`` + ``wv``, planned until that key exceeds the best exact total; the others
+    keep their bound, whose total is then above the minimum, so the argmin and its ties are
+    those of planning every candidate. float64 (len(cands),)."""
+    costs = np.concatenate(
+        [[float(myopic_cost)], np.asarray(planner.target_bounds(env, state, cands[1:]), float)]
+    )
+    key = costs + wv
+    best = float(key[0])
+    for i in (np.argsort(key[1:], kind="stable") + 1).tolist():
+        if key[i] > best + _slack(best):
+            break  # sorted: every later candidate's total is above the best too
+        ((cost, _),) = planner.plan_ends(env, state, [cands[i]])
+        if cost == BEYOND_NODE_LIMIT:
+            costs[i] = np.inf  # left out: never chosen
+            continue
+        if cost < 0:
+            raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
+        costs[i] = cost
+        best = min(best, float(cost + wv[i]))
+    return costs
+
+
 class Myopic:
     """The optimal plan for the task alone (N.L. Myopic)."""
 
@@ -233,6 +286,8 @@ class Anticipatory:
     """Alg. 1: argmin over G_tau of V*_{s'}(s0) + estimate(s'); ties -> the myopic end state.
 
     ``exact_ends=True`` (the oracle) plans every candidate and scores it at its actual end state.
+    ``weight`` w scores V*_{s'}(s0) + w estimate(s') (the paper: 1; the restaurant follow-up
+    ranks by cost + 5 V).
     """
 
     def __init__(
@@ -244,13 +299,17 @@ class Anticipatory:
         exact_ends: bool = False,
         max_candidates: int = MAX_CANDIDATES,
         generator: str = ALG1,
+        weight: float = 1.0,
     ):
+        if not (isinstance(weight, int | float) and 0 < weight < float("inf")):
+            raise AntplanError(f"A.P. weight: expected a positive number, got {weight!r}")
         self.estimator = estimator
         self.planner = planner
         self.name = name
         self.exact_ends = exact_ends
         self.max_candidates = max_candidates
         self.generator = generator
+        self.weight = float(weight)
         self.prepare = None
 
     def candidates(self, env: Env, state: State, task: Task) -> tuple[Decision, list[State]]:
@@ -273,17 +332,23 @@ class Anticipatory:
                 myopic.end_state, myopic.actions, myopic.cost, {"candidates": 1, "chosen": 0}
             )
         planner = _backend(self.planner, env)
+        plans = None
         if self.exact_ends:
             plans = [(myopic.cost, myopic.actions, myopic.end_state)]
             plans += _candidate_plans(planner, env, state, cands[1:])
+            if any(p[0] == BEYOND_NODE_LIMIT for p in plans):  # left out
+                keep = [i for i, p in enumerate(plans) if p[0] != BEYOND_NODE_LIMIT]
+                plans, cands = [plans[i] for i in keep], [cands[i] for i in keep]
             costs = np.array([p[0] for p in plans], dtype=np.float64)
-            scored = [p[2] for p in plans]
+            best, stats = self._choose(env, [p[2] for p in plans], costs)
+        elif _prunes(planner, self.estimator):  # the same choice, fewer candidates planned
+            estimates = self._estimate(env, cands)
+            costs = _pruned_costs(planner, env, state, cands, myopic.cost, self.weight * estimates)
+            best, stats = self._pick(costs, estimates)
         else:
-            plans = None
             rest = _candidate_costs(planner, env, state, cands[1:])
             costs = np.concatenate([[myopic.cost], np.asarray(rest, dtype=np.float64)])
-            scored = cands
-        best, stats = self._choose(env, scored, costs)
+            best, stats = self._choose(env, cands, costs)
         stats = {"candidates": len(cands), **stats}
         if best == 0:
             return Decision(myopic.end_state, myopic.actions, myopic.cost, stats)
@@ -303,8 +368,22 @@ class Anticipatory:
     def _choose(
         self, env: Env, scored: Sequence[State], costs: np.ndarray
     ) -> tuple[int, dict[str, Any]]:
-        """Index of argmin(costs + estimates) (0 unless strictly better) and its stats."""
-        estimates = _bounded_exact(self.estimator, env, scored, costs)
+        """Index of argmin(costs + weight x estimates) (0 unless strictly better), its stats."""
+        return self._pick(costs, self._estimate(env, scored, costs))
+
+    def _estimate(
+        self, env: Env, scored: Sequence[State], costs: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The estimates of ``scored``: float64 (N,). Each state is scored as the next task
+        meets it, ``env.settle(state)`` (the restaurant's customers consume what was served;
+        the blockworld's is the identity). With ``costs``, an exact estimator may prune
+        (:func:`_bounded_exact`)."""
+        scored = [env.settle(s) for s in scored]
+        w, estimates = self.weight, None
+        if costs is not None:
+            # argmin(costs + w V) = argmin(costs / w + V): the pruning works on the latter
+            scaled = costs if w == 1 else costs / w
+            estimates = _bounded_exact(self.estimator, env, scored, scaled)
         if estimates is None:
             estimates = self.estimator(env, scored)
         estimates = np.asarray(estimates, dtype=np.float64).reshape(-1)
@@ -312,7 +391,12 @@ class Anticipatory:
             raise AntplanError(
                 f"estimator returned {estimates.shape[0]} values for {len(scored)} states"
             )
-        total = costs + estimates
+        return estimates
+
+    def _pick(self, costs: np.ndarray, estimates: np.ndarray) -> tuple[int, dict[str, Any]]:
+        """argmin(costs + weight x estimates), ties to the myopic end state, and its stats."""
+        w = self.weight
+        total = costs + estimates if w == 1 else costs + w * estimates
         best = int(np.argmin(total))
         if not total[best] < total[0]:
             best = 0  # ties (and NaN-free equality) keep the myopic end state and plan
@@ -334,18 +418,28 @@ class Prepared:
         estimator: ValueEstimator,
         iterations: int,
         planner: Planner | None = None,
+        method: str = "hill-climb",
     ):
         self.name = name
         self.inner = inner
         self.estimator = estimator
         self.iterations = iterations
         self.planner = planner
+        self.method = method
         self.prep_key = "exact" if getattr(estimator, "exact", False) else "learned"
 
     def prepare(self, env: Env, state: State, rng: np.random.Generator):
         from antplan.anticipation.prepare import prepare
 
-        return prepare(env, state, self.estimator, self.iterations, rng, planner=self.planner)
+        return prepare(
+            env,
+            state,
+            self.estimator,
+            self.iterations,
+            rng,
+            planner=self.planner,
+            method=self.method,
+        )
 
     def __call__(self, env: Env, state: State, task: Task) -> Decision:
         return self.inner(env, state, task)
@@ -371,17 +465,28 @@ def make_planner(
     generator: str = ALG1,
     horizon: int = 1,
     horizon_samples: int = 64,
+    prep_method: str = "hill-climb",
+    ap_weight: float = 1.0,
 ):
     """The sequence policy called ``name`` (one of :data:`POLICY_NAMES` or
     :data:`EXTRA_POLICIES`) on backend ``planner`` (default: each env's domain default
     backend); :data:`LEARNED` ones need ``estimator``. ``generator`` widens every A.P. policy's
     candidates (``alg1``: Alg. 1); ``oracle-h`` scores them with the myopic ``horizon``-task
-    cost (:mod:`antplan.anticipation.horizon`, ``horizon_samples`` rollouts)."""
+    cost (:mod:`antplan.anticipation.horizon`, ``horizon_samples`` rollouts). The learned prep
+    policies prepare with ``prep_method`` (:data:`antplan.anticipation.prepare.METHODS`) for
+    ``prep_iterations`` rounds or steps; ``oracle-prep`` hill-climbs on the exact V_AP, for
+    :data:`ORACLE_PREP_ROUNDS` rounds when ``prep_method`` is not ``hill-climb``. Every A.P.
+    policy scores plan cost + ``ap_weight`` x V (the paper: 1)."""
+    from antplan.anticipation.prepare import METHODS
+
     if name not in ALL_POLICIES:
         raise AntplanError(f"unknown planner '{name}' (known: {', '.join(ALL_POLICIES)})")
+    if prep_method not in METHODS:
+        known = ", ".join(METHODS)
+        raise AntplanError(f"preparation method '{prep_method}': expected one of {known}")
     if name == "myopic":
         return Myopic(planner)
-    opts = {"max_candidates": max_candidates, "generator": generator}
+    opts = {"max_candidates": max_candidates, "generator": generator, "weight": ap_weight}
     if name == "oracle-h":
         from antplan.anticipation.horizon import horizon_estimator
 
@@ -392,7 +497,9 @@ def make_planner(
         ap = Anticipatory(est, planner, name="oracle-ap", exact_ends=True, **opts)
         if name == "oracle-ap":
             return ap
-        return Prepared(name, ap, est, prep_iterations, planner)
+        if prep_method != "hill-climb":  # the exact V_AP hill-climbs (see ORACLE_PREP_ROUNDS)
+            return Prepared(name, ap, est, ORACLE_PREP_ROUNDS, planner)
+        return Prepared(name, ap, est, prep_iterations, planner, prep_method)
     if estimator is None:
         raise AntplanError(f"planner '{name}' needs a learned estimator (a model)")
     if name == "ap":
@@ -402,4 +509,4 @@ def make_planner(
         if name == "prep-myopic"
         else Anticipatory(estimator, planner, name="ap", **opts)
     )
-    return Prepared(name, inner, estimator, prep_iterations, planner)
+    return Prepared(name, inner, estimator, prep_iterations, planner, prep_method)

@@ -5,7 +5,8 @@ that task sequences actually reach; uniformly random states (``env.sample_states
 those. :func:`sequence_states` runs task sequences on an env with two policies, myopic and A.P.
 with the exact V_AP (``oracle-ap``), and collects, in order, every state they visit (the start
 state, then the end state of every task) and the alternate goal states G_tau of every decision
-(the candidates the learned A.P. would score), without repeats. Sequence ``k`` draws its start
+(the candidates the learned A.P. would score), without repeats, each as the next task meets it
+(``env.settle``; the identity in the blockworld). Sequence ``k`` draws its start
 state and tasks from a stream seeded by ``(env seed, k)`` and a tag of its own (disjoint from the
 evaluation's streams), so the list is a fixed, deterministic stream per env: the first N states
 do not depend on N, on the worker or on the order of the work. Only the protocol is used
@@ -52,8 +53,8 @@ def _run(
     for task in tasks:
         first, cands = oracle.candidates(env, state, task)
         for c in cands:
-            found.setdefault(c, None)
-        state = first.end_state if myopic else oracle(env, state, task).end_state
+            found.setdefault(env.settle(c), None)  # as A.P. scores it
+        state = env.settle(first.end_state if myopic else oracle(env, state, task).end_state)
         found.setdefault(state, None)
 
 

@@ -31,6 +31,9 @@ FLAGS = {
     "scheduler_timeout": "--scheduler-timeout",
     "candidates": "--candidates",
     "horizon": "--horizon",
+    "prep_method": "--prep-method",
+    "task_mix": "--task-mix",
+    "ap_weight": "--ap-weight",
 }
 
 

@@ -102,7 +102,24 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
         type=int,
         default=200,
         metavar="N",
-        help="preparation hill-climbing rounds (default: 200)",
+        help="preparation rounds: hill-climbing rounds, or annealing steps with --prep-method"
+        " anneal (default: 200; the follow-up anneals for 5000)",
+    )
+    p.add_argument(
+        "--ap-weight",
+        type=float,
+        default=1.0,
+        metavar="W",
+        help="A.P. policies choose argmin of plan cost + W x V (default: 1, the paper's; the"
+        " restaurant follow-up ranks by cost + 5 V)",
+    )
+    p.add_argument(
+        "--prep-method",
+        choices=("hill-climb", "anneal"),
+        default="hill-climb",
+        help="preparation of the prep policies: the paper's hill-climbing, or the restaurant"
+        " follow-up's simulated annealing (T0 1000, cooling 0.99; the domain's relocate moves)"
+        " (default: %(default)s)",
     )
     add_backend_option(p, "native when built, else python")
     add_candidates_option(p)
@@ -159,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
             horizon=args.horizon,
             horizon_samples=args.horizon_samples,
             task_mix=args.task_mix,
+            prep_method=args.prep_method,
+            ap_weight=args.ap_weight,
         )
         flags.check_scheduler(args.scheduler)
         try:

@@ -9,10 +9,12 @@ DESCRIPTION = """\
 Summarise an 'antplan evaluate' results folder (paper Table I and Fig. 5):
   table.md / table.csv   average cost per task per planner with a 95 % interval, the improvement
                          over myopic with a paired 95 % bootstrap interval over sequences, beside
-                         the paper's figures (827.8 / 785.1 / 779.0 / 735.9), and the fraction of
-                         oracle-ap's improvement that ap achieves where the oracle ran
+                         the domain's published figures (blockworld: the paper's 827.8 / 785.1 /
+                         779.0 / 735.9; restaurant: the follow-up's -31.5 / -42.5 %), and the
+                         fraction of oracle-ap's improvement that ap achieves where the oracle ran
   cost_by_index.png      average cost at each task index, one line per planner, 95 % bands
-  example.png            one sequence replayed for myopic and ap side by side
+  example.png            a side effect avoided: from the same state, the decision where ap (else
+                         oracle-ap) deviated and saved most on the next task, both replayed
   summary.json           all of the above as numbers
 An 'antplan ablation' folder (it holds ablation.json) gets the ablation report instead:
   ablation.md, ablation.json, ablation_gain.png (docs/beyond-alg1.md)"""

@@ -16,7 +16,11 @@ already done, so an interrupted run is resumed by running the same command again
 Scales (sizes in docs/results.md):
   smoke  6+2 environments x 30 states, 2 epochs; 2 x 3 sequences x 4 tasks  (<= 60 s)
   small  40+10 environments x 100 states, 5 epochs; 8 x 20 x 10             (<= 5 min)
-  paper  250+150 environments x 200 states, 10 epochs; 32 x 100 x 10        (the paper's sizes)"""
+  paper  250+150 environments x 200 states, 10 epochs; 32 x 100 x 10        (the paper's sizes)
+
+Other domains size their scales themselves (restaurant, the follow-up's: 20+4 maps x 500
+states; 16 maps x 50 sequences x 40 tasks, the family mix, simulated annealing; sizes in
+docs/results-restaurant.md)."""
 
 EPILOG = """\
 examples:
@@ -24,7 +28,9 @@ examples:
   antplan reproduce --scale small -o runs/small --workers 2
   antplan reproduce --scale paper -o runs/paper
   antplan reproduce --scale small --config world.json -o runs/small-world
-  antplan reproduce --scale small --candidates wide:1 -o runs/small-wide"""
+  antplan reproduce --scale small --candidates wide:1 -o runs/small-wide
+  antplan reproduce --domain restaurant --scale smoke -o runs/restaurant-smoke
+  antplan reproduce --domain restaurant --scale paper -o runs/restaurant-paper"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -91,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     from antplan.core.candidates import GeneratorError
     from antplan.core.errors import AntplanError
     from antplan.core.io import MAX_SEED
-    from antplan.experiments.reproduce import SCALES, reproduce
+    from antplan.experiments.reproduce import reproduce, scale_for
 
     domain = domain_arg(args.domain)
     try:
@@ -108,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         check_scheduler(args.scheduler)
         try:
             reproduce(
-                SCALES[args.scale],
+                scale_for(args.scale, domain.name),
                 output,
                 workers=args.workers,
                 scheduler=args.scheduler,

@@ -41,6 +41,7 @@ from antplan.anticipation.planners import (
     ORACLES,
     candidate_generator,
 )
+from antplan.anticipation.prepare import METHODS as PREP_METHODS
 from antplan.core.candidates import ALG1, GeneratorError
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError, first_line, plural
@@ -97,6 +98,8 @@ _JSON_KINDS: dict[str, type | tuple[type, ...]] = {
     "horizon": int,
     "horizon_samples": int,
     "task_mix": str,
+    "prep_method": str,
+    "ap_weight": (int, float),
 }
 _DEFAULTS_LEFT_OUT = {
     "domain": DEFAULT_DOMAIN,
@@ -104,6 +107,8 @@ _DEFAULTS_LEFT_OUT = {
     "horizon": 1,
     "horizon_samples": 64,
     "task_mix": "ptau",
+    "prep_method": "hill-climb",
+    "ap_weight": 1.0,
 }
 """Fields left out of :meth:`ExperimentConfig.to_json` at these values (older folders stay
 byte-identical and resumable)."""
@@ -156,6 +161,13 @@ class ExperimentConfig:
     """How a sequence's tasks are drawn: ``ptau`` (i.i.d. from P(tau), the paper's) or
     ``family`` (the domain's fixed family mix per sequence, shuffled: the restaurant follow-up's
     20 service, 3 solid, 5 cleaning, 3 clear, 9 organising per 40 tasks)."""
+    prep_method: str = "hill-climb"
+    """Preparation of the prep policies: ``hill-climb`` (the paper's, ``prep_iterations``
+    rounds) or ``anneal`` (the restaurant follow-up's simulated annealing, ``prep_iterations``
+    steps; it needs the domain's ``relocate``)."""
+    ap_weight: float = 1.0
+    """w of every A.P. policy's choice, argmin of plan cost + w V (the paper: 1; the restaurant
+    follow-up: 5)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "envs", tuple(int(x) for x in self.envs))
@@ -173,6 +185,13 @@ class ExperimentConfig:
             if (getattr(self, name) or 0) < 0:
                 raise ConfigError(name, getattr(self, name), "expected a non-negative number")
         self._check_beyond_alg1()
+        if self.prep_method not in PREP_METHODS:
+            known = ", ".join(PREP_METHODS)
+            raise ConfigError("prep_method", self.prep_method, f"expected one of {known}")
+        w = self.ap_weight
+        if isinstance(w, bool) or not isinstance(w, int | float) or not 0 < w < 1e6:
+            raise ConfigError("ap_weight", w, "expected a number above 0 (at most 1e6)")
+        object.__setattr__(self, "ap_weight", float(w))  # 5 and 5.0: one experiment
         if self.task_mix not in MIXES:
             raise ConfigError("task_mix", self.task_mix, f"expected one of {', '.join(MIXES)}")
         if self.task_mix != "ptau":  # draw_sequence's own check, before any work starts
@@ -303,6 +322,8 @@ def build_policies(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, A
         "generator": cfg.candidates,
         "horizon": cfg.horizon,
         "horizon_samples": cfg.horizon_samples,
+        "prep_method": cfg.prep_method,
+        "ap_weight": cfg.ap_weight,
     }
     return {n: make_planner(n, est, backend, **opts) for n in names}
 

@@ -1,22 +1,30 @@
-"""The results blocks of README.md and docs/results.md, rendered from one run record.
+"""The results blocks of README.md and the docs, each rendered from one run record.
 
-A *record* (``docs/results/summary-paper.json``) gathers what a ``reproduce`` run wrote:
-``report/summary.json``, ``timings.json``, ``scale.json`` and ``model.quality.json``. Each block
-sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` and is rendered from the record
-alone, so a test can re-render it and compare (``scripts/readme_results.py`` writes them).
+A *record* (:data:`RECORDS`: ``docs/results/summary-paper.json`` for the blockworld,
+``docs/results/summary-restaurant-paper.json`` for the restaurant) gathers what a ``reproduce``
+run wrote: ``report/summary.json``, ``timings.json``, ``scale.json`` and ``model.quality.json``.
+Each block (:data:`BLOCKS`) names its record, sits between ``<!-- NAME:begin -->`` and
+``<!-- NAME:end -->`` and is rendered from that record alone, so a test can re-render it and
+compare (``scripts/readme_results.py`` writes them).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from antplan.core.errors import AntplanError
 from antplan.core.io import read_json
+from antplan.domains import DEFAULT_DOMAIN
 from antplan.experiments.report import LABELS, N_BOOT, oracle_sentence, table_markdown
 
 RECORD_VERSION = 1
+RECORDS = {
+    "paper": "docs/results/summary-paper.json",
+    "restaurant-paper": "docs/results/summary-restaurant-paper.json",
+}
+"""Record key -> the record's file, relative to the repository."""
 SHORT = {**LABELS, "oracle-ap": "Oracle A.P.", "oracle-prep": "Oracle Prep + A.P."}
 """Approach names in the README table (the oracles' environments are added)."""
 
@@ -35,8 +43,11 @@ def make_record(run: str | Path) -> dict[str, Any]:
     return record
 
 
-def _pct(x: float | None, digits: int = 1) -> str:
-    return "" if x is None else f"{x:.{digits}f}"
+def record_key(record: Mapping[str, Any]) -> str:
+    """The :data:`RECORDS` key of ``record``'s run: ``paper`` for the default domain (whose
+    scale.json names none), ``DOMAIN-paper`` otherwise."""
+    domain = (record.get("scale") or {}).get("domain") or DEFAULT_DOMAIN
+    return "paper" if domain == DEFAULT_DOMAIN else f"{domain}-paper"
 
 
 def _ival(lo: float | None, hi: float | None, scale: float = 1.0, digits: int = 1) -> str:
@@ -63,7 +74,8 @@ def _row(e: dict, n_envs: int) -> str:
     net = _cell(e, "net_improvement") if e["prep_cost_per_sequence"] else ""
     paper = "" if e["paper_avg_cost"] is None else f"{e['paper_avg_cost']:.1f}"
     if e["paper_improvement_pct"] is not None:
-        paper += f" ({e['paper_improvement_pct']:.1f} %)"
+        imp = f"{e['paper_improvement_pct']:.1f} %"
+        paper = f"{paper} ({imp})" if paper else imp
     prep = f"{e['prep_cost_per_sequence']:.0f}" if e["prep_cost_per_sequence"] else ""
     return (
         f"| {name} | {avg} | {_cell(e, 'improvement')} | {prep} | {net} | "
@@ -80,8 +92,10 @@ def _run_sentence(record: dict[str, Any]) -> str:
     t, sc = record["timings"], record["scale"]
     stages = ", ".join(f"{k} {v:.0f} s" for k, v in t.items())
     n_eval = sc["eval_envs"][1] - sc["eval_envs"][0]
+    domain = sc.get("domain")
+    command = "antplan reproduce" + (f" --domain {domain}" if domain else "")
     return (
-        f"`antplan reproduce --scale {sc['name']}`: {_minutes(sum(t.values()))} in all "
+        f"`{command} --scale {sc['name']}`: {_minutes(sum(t.values()))} in all "
         f"({stages}). Average cost per task over {n_eval} evaluation environments x "
         f"{sc['sequences']} sequences x {sc['length']} tasks, with environment-level 95 % "
         f"intervals (a two-stage bootstrap: environments, then sequences within each; "
@@ -89,15 +103,18 @@ def _run_sentence(record: dict[str, Any]) -> str:
     )
 
 
-def _prep_sentence(by: dict[str, dict], length: int) -> str:
+def _prep_sentence(by: dict[str, dict], length: int, paper: bool = True) -> str:
+    """What preparation costs and buys; ``paper``: the figures beside ours are the paper's
+    (the blockworld), whose convention "vs myopic" follows."""
     e, m = by.get("prep-myopic"), by.get("myopic")
     if not e or not m or e.get("net_improvement_pct") is None:
         return ""
     worth = e["prep_cost_per_sequence"] / m["avg_cost"]
     first_late = -(-length // 2) + 1  # tasks with 0-based index >= length / 2, 1-based
+    like = "As in the paper" if paper else "As for the blockworld"
     return (
         f"Preparation costs {e['prep_cost_per_sequence']:.0f} per sequence (the cost of "
-        f'{worth:.1f} myopic tasks). As in the paper, "vs myopic" does not charge it; charged '
+        f'{worth:.1f} myopic tasks). {like}, "vs myopic" does not charge it; charged '
         f'to the sequence ("net of prep"), prep + myopic improves on myopic by '
         f"{_cell(e, 'net_improvement')} over the {length} tasks; over tasks "
         f'{first_late}-{length} alone ("last half", preparation not charged) by '
@@ -118,23 +135,44 @@ def _model_sentence(quality: dict[str, Any]) -> str:
     return out + "."
 
 
+def _published_sentence(summary: dict[str, Any]) -> str:
+    """What the last column shows, for a summary that names its published source (none for
+    the blockworld, whose column is the paper's Table I as the prose around it says)."""
+    label = summary.get("published_label")
+    if not label:
+        return ""
+    name = label.lower()
+    avg = any(e["paper_avg_cost"] is not None for e in summary["table"])
+    what = (
+        "average cost per task and, in brackets, its cost reduction against myopic"
+        if avg
+        else "cost reduction against myopic"
+    )
+    out = f'Column "{name}": its reported {what} (shown positive, as "vs myopic" shows ours).'
+    if summary.get("published_source"):
+        out += f" {label} figures: {summary['published_source']}."
+    return out
+
+
 def render_readme(record: dict[str, Any]) -> str:
     """The README's results block: the run, the short Table I, what preparation buys."""
     summary = record["summary"]
     by = {e["planner"]: e for e in summary["table"]}
     n_envs = max(e["environments"] for e in summary["table"])
+    label = summary.get("published_label")
     lines = [
         _run_sentence(record),
         "",
         "| approach | avg cost / task | vs myopic | prep cost / seq | net of prep | last half "
-        "| paper |",
+        f"| {(label or 'paper').lower()} |",
         "|---|---:|---:|---:|---:|---:|---:|",
         *(_row(e, n_envs) for e in summary["table"]),
         "",
     ]
     frac = summary.get("oracle_fraction")
     extra = [
-        _prep_sentence(by, record["scale"]["length"]),
+        _published_sentence(summary),
+        _prep_sentence(by, record["scale"]["length"], paper=not label),
         oracle_sentence(frac) if frac else "",
         _model_sentence(record.get("model_quality")),
     ]
@@ -143,15 +181,18 @@ def render_readme(record: dict[str, Any]) -> str:
 
 
 def render_docs(record: dict[str, Any]) -> str:
-    """docs/results.md's block: the run and the full Table I of ``antplan report``."""
+    """A docs page's block: the run and the full Table I of ``antplan report``."""
     return _run_sentence(record) + "\n\n" + table_markdown(record["summary"])
 
 
-BLOCKS: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
-    "results": ("README.md", render_readme),
-    "results-table": ("docs/results.md", render_docs),
+BLOCKS: dict[str, tuple[str, str, Callable[[dict[str, Any]], str]]] = {
+    "results": ("paper", "README.md", render_readme),
+    "results-table": ("paper", "docs/results.md", render_docs),
+    "restaurant-results": ("restaurant-paper", "README.md", render_readme),
+    "restaurant-results-table": ("restaurant-paper", "docs/results-restaurant.md", render_docs),
 }
-"""Block name -> (file, relative to the repository, that holds it; its renderer)."""
+"""Block name -> (its record's :data:`RECORDS` key; the file, relative to the repository, that
+holds it; its renderer)."""
 
 
 def _markers(name: str) -> tuple[str, str]:
@@ -180,11 +221,34 @@ def replace_block(text: str, name: str, body: str, where: str = "text") -> str:
     return text[:a] + body + text[b:]
 
 
-def stale_blocks(record: dict[str, Any], root: str | Path) -> list[str]:
-    """The blocks under ``root`` that differ from what ``record`` renders (as 'file: name')."""
+def read_text(path: Path) -> str:
+    """The text of the file ``path`` that holds blocks (missing: an :class:`AntplanError`)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise AntplanError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise AntplanError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def rendered(records: Mapping[str, dict[str, Any]]) -> list[tuple[str, str, str]]:
+    """(block name, file, body) of every block whose record is in ``records`` ({key: record},
+    or one record, which is then the record of its own key, :func:`record_key`)."""
+    if "record_version" in records:
+        records = {record_key(records): records}
+    return [
+        (name, rel, render(records[key]))
+        for name, (key, rel, render) in BLOCKS.items()
+        if key in records
+    ]
+
+
+def stale_blocks(records: Mapping[str, dict[str, Any]], root: str | Path) -> list[str]:
+    """The blocks under ``root`` that differ from what their record renders (as 'file: name');
+    ``records`` as in :func:`rendered` (blocks whose record is not in it are not checked)."""
     out = []
-    for name, (rel, render) in BLOCKS.items():
+    for name, rel, body in rendered(records):
         path = Path(root) / rel
-        if block(path.read_text(encoding="utf-8"), name, str(path)) != render(record):
+        if block(read_text(path), name, str(path)) != body:
             out.append(f"{rel}: {name}")
     return out

@@ -12,6 +12,13 @@ improvement counts tasks with index >= length / 2 only. The fraction of oracle-a
 that ap achieves is (myopic - ap) / (myopic - oracle-ap) in summed cost over the sequences all
 three ran. The sequence-level bootstrap (sequences as if independent) is kept as a labelled extra
 interval of the improvement and the fraction only.
+
+Published figures. Beside ours, each policy's row shows the figures the domain's source reports
+(the optional ``Domain.published``, docs/domains.md): ``paper_avg_cost`` and
+``paper_improvement_pct``, where "paper" means the domain's published source (the blockworld:
+the paper's Table I; the restaurant: the follow-up's reductions), headed with its label in
+table.md. The summary names the source (``published_label``, ``published_source``) unless the
+domain is the default one, whose reports stay as they were before domains had figures.
 """
 
 from __future__ import annotations
@@ -19,7 +26,8 @@ from __future__ import annotations
 import csv
 import io
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +36,12 @@ import numpy as np
 from antplan.anticipation.planners import POLICY_NAMES
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
+from antplan.domains import DEFAULT_DOMAIN, get_domain
 
 log = logging.getLogger(__name__)
 
-PAPER = {"myopic": 827.8, "ap": 785.1, "prep-myopic": 779.0, "prep-ap": 735.9}
-"""The paper's Table I: average cost per task (32 environments x 100 sequences x 10 tasks)."""
+PUBLISHED_LABEL = "Paper"
+"""The heading of the published-figure columns when the domain's ``published`` has no label."""
 LABELS = {
     "myopic": "N.L. Myopic",
     "ap": "A.P.",
@@ -211,9 +220,50 @@ def _pct(f):
     return lambda get: 100.0 * f(get)
 
 
-def policy_entry(rows: dict[str, np.ndarray], panels: Panels, p: str) -> dict[str, Any]:
+# -- published figures ------------------------------------------------------------------------
+def published_figures(domain: str) -> Mapping[str, Any] | None:
+    """The optional ``published`` figures of the registered domain ``domain`` (or None):
+    ``label``, ``source`` and ``avg_cost`` and/or ``improvement_pct`` ({policy: figure})."""
+    return getattr(get_domain(domain), "published", None)
+
+
+def published_entry(published: Mapping[str, Any] | None, p: str) -> dict[str, Any]:
+    """Policy ``p``'s published figures: ``paper_avg_cost`` and ``paper_improvement_pct``
+    (None where the source has none). Without ``improvement_pct`` the improvement over myopic
+    is derived from ``avg_cost``, rounded to 0.1 as the paper's Table I would be."""
+    avg = dict((published or {}).get("avg_cost") or {})
+    given = (published or {}).get("improvement_pct")
+    if p == "myopic":
+        imp = None
+    elif given is not None:
+        imp = given.get(p)
+    elif p in avg and avg.get("myopic"):
+        imp = round(100 * (1 - avg[p] / avg["myopic"]), 1)
+    else:
+        imp = None
+    return {"paper_avg_cost": avg.get(p), "paper_improvement_pct": imp}
+
+
+def published_keys(domain: str, published: Mapping[str, Any] | None) -> dict[str, str]:
+    """The summary's ``published_label`` and ``published_source``: none for the default domain
+    (its summary.json stays byte-identical) or a domain without published figures."""
+    if domain == DEFAULT_DOMAIN or not published:
+        return {}
+    return {
+        "published_label": str(published.get("label") or PUBLISHED_LABEL),
+        "published_source": str(published.get("source") or ""),
+    }
+
+
+def policy_entry(
+    rows: dict[str, np.ndarray],
+    panels: Panels,
+    p: str,
+    published: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """Table I's row of policy ``p``: costs and intervals, improvement over myopic (plain, net of
-    preparation, over the last half of each sequence), the paper's figures."""
+    preparation, over the last half of each sequence), the published figures (``published``,
+    :func:`published_entry`)."""
     own = panels.over(p)
     avg = own.stat(lambda get: get(p, "cost") / get(p, "tasks"))
     mask = rows["planner"] == p
@@ -229,12 +279,7 @@ def policy_entry(rows: dict[str, np.ndarray], panels: Panels, p: str) -> dict[st
         "avg_cost_hi": avg["hi"],
         "ci95": (avg["hi"] - avg["lo"]) / 2,
         **dict.fromkeys(IMPROVEMENT_KEYS),
-        "paper_avg_cost": PAPER.get(p),
-        "paper_improvement_pct": (
-            round(100 * (1 - PAPER[p] / PAPER["myopic"]), 1)
-            if p in PAPER and p != "myopic"
-            else None
-        ),
+        **published_entry(published, p),
         "seconds_per_task": float(rows["seconds"][mask].mean()),
         "candidates_per_task": float(rows["candidates"][mask].mean()),
         "single_candidate_fraction": float((rows["candidates"][mask] <= 1).mean()),
@@ -336,11 +381,19 @@ STATISTICS = {
 }
 
 
-def summarise(rows: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Table I (one dict per policy) and the oracle fraction, from the result rows."""
+def summarise(
+    rows: dict[str, np.ndarray], published: Mapping[str, Any] | str | None = DEFAULT_DOMAIN
+) -> dict[str, Any]:
+    """Table I (one dict per policy) and the oracle fraction, from the result rows.
+
+    ``published``: the figures shown beside ours (:func:`published_entry`), or the name of the
+    domain whose ``published`` figures they are (default: the default domain's); None: none.
+    """
+    if isinstance(published, str):
+        published = published_figures(published)
     panels = Panels(sequences(rows))
     policies = [p for p in ORDER if p in panels.seqs] + sorted(set(panels.seqs) - set(ORDER))
-    table = [policy_entry(rows, panels, p) for p in policies]
+    table = [policy_entry(rows, panels, p, published) for p in policies]
     return {"statistics": STATISTICS, "table": table, "oracle_fraction": oracle_fraction(panels)}
 
 
@@ -361,17 +414,25 @@ def _with_ival(e: dict, key: str) -> str:
     return f"{e[f'{key}_pct']:.1f} %" + (f" {ival}" if ival else "")
 
 
-TABLE_HEADER = (
-    "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
-    "95% CI (environments) | 95% CI (sequences only) | Myopic on the same sequences | "
-    "Paper avg cost | Paper improvement | Prep cost / seq | Improvement net of prep | "
-    "Improvement, last half | Candidates / task | Not myopic's choice | Time / task |"
-)
+def table_header(label: str = PUBLISHED_LABEL) -> str:
+    """The header row of Table I, the published-figure columns headed with ``label``."""
+    return (
+        "| Approach | Envs | Sequences | Avg cost / task | 95% CI | Improvement vs myopic | "
+        "95% CI (environments) | 95% CI (sequences only) | Myopic on the same sequences | "
+        f"{label} avg cost | {label} improvement | Prep cost / seq | Improvement net of prep | "
+        "Improvement, last half | Candidates / task | Not myopic's choice | Time / task |"
+    )
+
+
+TABLE_HEADER = table_header()
 
 
 def table_markdown(summary: dict[str, Any]) -> str:
-    """Table I as markdown, every interval environment-level unless labelled otherwise."""
-    lines = [TABLE_HEADER, "|---|" + "---:|" * (TABLE_HEADER.count("|") - 2)]
+    """Table I as markdown, every interval environment-level unless labelled otherwise; the
+    published-figure columns headed with ``summary["published_label"]`` (default "Paper")."""
+    label = summary.get("published_label") or PUBLISHED_LABEL
+    header = table_header(label)
+    lines = [header, "|---|" + "---:|" * (header.count("|") - 2)]
     for e in summary["table"]:
         imp = "" if e["improvement_pct"] is None else f"{e['improvement_pct']:.1f} %"
         paper_imp = "" if e["paper_improvement_pct"] is None else f"{e['paper_improvement_pct']} %"
@@ -387,6 +448,8 @@ def table_markdown(summary: dict[str, Any]) -> str:
             f"{_fmt(100 * (e['deviated_fraction'] or 0))} % | "
             f"{e['seconds_per_task'] * 1e3:.1f} ms |"
         )
+    if summary.get("published_source"):
+        lines += ["", f"{label} figures: {summary['published_source']}."]
     frac = summary.get("oracle_fraction")
     if frac:
         lines += ["", oracle_sentence(frac)]
@@ -565,55 +628,155 @@ def pick_example(rows: dict[str, np.ndarray], other: str = "ap") -> tuple[int, i
     return best_key
 
 
-def example_png(results: str | Path, rows: dict[str, np.ndarray], path: str | Path) -> str | None:
-    """Replay the chosen sequence for myopic and ap (else oracle-ap) and draw its first two
-    tasks side by side: one row per planner, the plan of each task drawn on its start state."""
+def _deviations(rows: dict[str, np.ndarray], other: str) -> set[tuple[int, int, int]]:
+    """(env, sequence, index) of every task where ``other`` deviated from the myopic plan."""
+    if "deviated" not in rows:
+        return set()
+    mask = (rows["planner"] == other) & rows["deviated"].astype(bool)
+    at = zip(rows["env"][mask], rows["sequence"][mask], rows["index"][mask], strict=True)
+    return {(int(e), int(s), int(i)) for e, s, i in at}
+
+
+def pick_decision(rows: dict[str, np.ndarray], other: str = "ap") -> tuple[int, int, int] | None:
+    """The decision (env, sequence, task index i) that shows ``other`` avoiding a side effect.
+
+    Myopic and ``other`` paid the same on every task before i and ``other`` deviated on none of
+    them (so both start task i from the same state), ``other`` deviated on task i paying at least
+    myopic's cost, and the saving on task i + 1 (myopic's cost minus ``other``'s) is the largest;
+    ties go to the smallest (env, sequence, i). None if there is no such decision.
+    """
+    costs = sequence_costs(rows)
+    if "myopic" not in costs or other not in costs:
+        return None
+    deviated = _deviations(rows, other)
+    best, best_at = None, None
+    for key in sorted(set(costs["myopic"]) & set(costs[other])):
+        m, a = costs["myopic"][key], costs[other][key]
+        for i in range(min(len(m), len(a)) - 1):
+            at = (*key, i)
+            if at in deviated and a[i] >= m[i]:
+                saving = int(m[i + 1] - a[i + 1])
+                if best is None or saving > best:
+                    best, best_at = saving, at
+            if at in deviated or m[i] != a[i]:
+                break  # the two no longer share a state
+    return best_at
+
+
+@dataclass(frozen=True)
+class Example:
+    """The example figure's choice: ``other`` against myopic on tasks ``index`` and
+    ``index + 1`` of one sequence; ``decision``: a deviation from a shared state
+    (:func:`pick_decision`), else the first two tasks (:func:`pick_example`)."""
+
+    other: str
+    env: int
+    sequence: int
+    index: int
+    decision: bool
+
+
+def fallback_example(rows: dict[str, np.ndarray]) -> Example | None:
+    """The first two tasks of :func:`pick_example`'s sequence, ap (else oracle-ap) vs myopic."""
+    other = "ap" if "ap" in set(rows["planner"]) else "oracle-ap"
+    key = pick_example(rows, other)
+    return None if key is None else Example(other, key[0], key[1], 0, False)
+
+
+def choose_example(rows: dict[str, np.ndarray]) -> Example | None:
+    """The :func:`pick_decision` of ap, else of oracle-ap, else :func:`fallback_example`."""
+    present = set(rows["planner"])
+    for other in ("ap", "oracle-ap"):
+        at = pick_decision(rows, other) if other in present else None
+        if at is not None:
+            return Example(other, *at, decision=True)
+    return fallback_example(rows)
+
+
+def state_before(env, run, i: int):
+    """The state ``run`` starts task ``i`` from: after its preparation for the first task, else
+    the settled end state of task ``i - 1`` (what happens between tasks, ``env.settle``)."""
+    if i == 0:
+        return run.preparation.state if run.preparation is not None else run.start
+    return env.settle(run.decisions[i - 1].end_state)
+
+
+def _run_panels(env, run, name: str, i: int) -> list:
+    """Tasks ``i`` and ``i + 1`` of ``run``, each plan drawn on its start state, then the state
+    the next task starts from."""
     from antplan.core.domain import Panel
+
+    state, total, panels = state_before(env, run, i), 0, []
+    for j in (i, i + 1):
+        d = run.decisions[j]
+        total += d.cost
+        title = f"{LABELS[name]}: task {j + 1} '{run.tasks[j]}', cost {d.cost}"
+        panels.append(Panel(state, d.actions, title))
+        state = env.settle(d.end_state)
+    panels.append(Panel(state, (), f"{LABELS[name]}: after tasks {i + 1}-{i + 2}, total {total}"))
+    return panels
+
+
+def _example_text(ex: Example, runs: dict) -> str:
+    """summary["example"]: the policies, the sequence, the task index and why it was chosen."""
+    where = f"{ex.other} vs myopic, environment {ex.env}, sequence {ex.sequence}, task index"
+    if not ex.decision:
+        return f"{where} {ex.index} (tasks 1-2: no deviation from a state shared with myopic)"
+    m, o = runs["myopic"].decisions, runs[ex.other].decisions
+    i = ex.index
+    return (
+        f"{where} {i}: from the same state {ex.other} deviates (cost {o[i].cost} against "
+        f"{m[i].cost}) and saves {m[i + 1].cost - o[i + 1].cost} on task index {i + 1}"
+    )
+
+
+def example_png(results: str | Path, rows: dict[str, np.ndarray], path: str | Path) -> str | None:
+    """Replay the :func:`choose_example` sequence for myopic and ap (or oracle-ap) and draw
+    tasks i and i + 1 side by side: one row per policy, each plan drawn on its start state.
+
+    A decision whose replay does not start both policies from the same state (it should, by
+    determinism) gives way to :func:`fallback_example`. Returns the choice in words, or None.
+    """
     from antplan.domains import domain_of
     from antplan.experiments.evaluate import load_config, replay
 
-    present = set(rows["planner"])
-    other = "ap" if "ap" in present else "oracle-ap"
-    key = pick_example(rows, other)
-    if key is None:
+    ex = choose_example(rows)
+    if ex is None:
         return None
     cfg = load_config(results)
-    env, runs = replay(cfg, key[0], key[1], ("myopic", other))
-    panels = []
-    for name in ("myopic", other):
-        run = runs[name]
-        state, total = run.start, 0
-        for i in range(2):
-            d = run.decisions[i]
-            total += d.cost
-            panels.append(
-                Panel(
-                    state,
-                    d.actions,
-                    f"{LABELS[name]}: task {i + 1} '{run.tasks[i]}', cost {d.cost}",
-                )
-            )
-            state = d.end_state
-        panels.append(Panel(state, (), f"{LABELS[name]}: after 2 tasks, total {total}"))
+    env, runs = replay(cfg, ex.env, ex.sequence, ("myopic", ex.other))
+    i = ex.index
+    if ex.decision and state_before(env, runs["myopic"], i) != state_before(env, runs[ex.other], i):
+        log.warning("example: the replay of %s does not share a state before task index %d", ex, i)
+        ex = fallback_example(rows)
+        if ex is None:
+            return None
+        env, runs = replay(cfg, ex.env, ex.sequence, ("myopic", ex.other))
+    panels = [
+        p for name in ("myopic", ex.other) for p in _run_panels(env, runs[name], name, ex.index)
+    ]
     domain_of(env).render_sequence(
         path,
         env,
         panels,
         columns=3,
-        title=f"environment {key[0]}, sequence {key[1]}: {LABELS['myopic']} (top) "
-        f"vs {LABELS[other]} (bottom)",
+        title=f"environment {ex.env}, sequence {ex.sequence}, tasks {ex.index + 1}-"
+        f"{ex.index + 2} (task index {ex.index}): {LABELS['myopic']} (top) "
+        f"vs {LABELS[ex.other]} (bottom)",
     )
-    return f"{other} vs myopic, environment {key[0]}, sequence {key[1]}"
+    return _example_text(ex, runs)
 
 
 # -- the whole report -------------------------------------------------------------------------
 def write_report(results: str | Path, out: str | Path, example: bool = True) -> dict[str, Any]:
     """Write table.md, table.csv, summary.json, cost_by_index.png and example.png into ``out``."""
-    from antplan.experiments.evaluate import load_rows
+    from antplan.experiments.evaluate import load_config, load_rows
 
     out = Path(out)
     rows = load_rows(results)
-    summary = summarise(rows)
+    domain = load_config(results).domain
+    published = published_figures(domain)
+    summary = {**summarise(rows, published), **published_keys(domain, published)}
     try:
         summary["estimator"] = estimator_quality(results)
     except AntplanError as exc:  # a damaged quality file: the rest still stands

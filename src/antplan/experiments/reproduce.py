@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 from antplan.anticipation.planners import POLICY_NAMES
+from antplan.core.errors import AntplanError
 from antplan.core.io import file_sha256, write_json_atomic
 from antplan.domains import DEFAULT_DOMAIN
 from antplan.experiments.execution import Progress
@@ -62,6 +63,27 @@ class Scale:
     workers: int | None = None
     """Default worker processes (None: the number of cores; 1: in this process, which is
     faster when the work is smaller than starting workers)."""
+    task_mix: str = "ptau"
+    """How a sequence's tasks are drawn (``ExperimentConfig.task_mix``)."""
+    prep_method: str = "hill-climb"
+    """Preparation method of the prep policies (``ExperimentConfig.prep_method``);
+    ``prep_iterations`` counts its rounds or steps."""
+    decision_envs: int = 16
+    """Validation environments of the decision-level quality (``TrainConfig``)."""
+    decision_sequences: int = 5
+    """Myopic sequences per environment of the decision-level quality."""
+    decision_length: int = 10
+    """Tasks per sequence of the decision-level quality."""
+
+
+_LEFT_OUT = {
+    "task_mix": "ptau",
+    "prep_method": "hill-climb",
+    "decision_envs": 16,
+    "decision_sequences": 5,
+    "decision_length": 10,
+}
+"""Scale fields left out of ``scale.json`` at these values (older run folders stay the same)."""
 
 
 SCALES: dict[str, Scale] = {
@@ -98,9 +120,29 @@ SCALES: dict[str, Scale] = {
 }
 
 
+def scale_for(name: str, domain: str = DEFAULT_DOMAIN) -> Scale:
+    """The sizes of scale ``name`` in ``domain``: :data:`SCALES`, with the domain's own
+    ``reproduce_scales[name]`` overrides (field -> value; a domain without them: as is)."""
+    from antplan.domains import get_domain
+
+    if name not in SCALES:
+        raise AntplanError(f"scale '{name}': expected one of {', '.join(SCALES)}")
+    own = (getattr(get_domain(domain), "reproduce_scales", None) or {}).get(name, {})
+    known = {f.name for f in fields(Scale)} - {"name"}
+    unknown = sorted(set(own) - known)
+    if unknown:
+        raise AntplanError(f"{domain} reproduce_scales.{name}: unknown fields {unknown}")
+    own = {k: tuple(v) if isinstance(v, list) else v for k, v in own.items()}
+    return replace(SCALES[name], **own)
+
+
 def scale_json(scale: Scale, seed: int) -> dict[str, Any]:
-    """``scale.json``: the scale's sizes (``policies`` under its old key ``planners``) and seed."""
+    """``scale.json``: the scale's sizes (``policies`` under its old key ``planners``) and seed;
+    the fields of :data:`_LEFT_OUT` only where they differ from it."""
     data = {("planners" if k == "policies" else k): v for k, v in asdict(scale).items()}
+    for key, default in _LEFT_OUT.items():
+        if data[key] == default:
+            del data[key]
     return {**data, "seed": seed}
 
 
@@ -143,6 +185,9 @@ def _train_stage(scale: Scale, out: Path, seed: int) -> Path:
             val=str(out / "data" / "test"),
             epochs=scale.epochs,
             seed=seed,
+            decision_envs=scale.decision_envs,
+            decision_sequences=scale.decision_sequences,
+            decision_length=scale.decision_length,
         )
         train(config, log=logging.getLogger("antplan.learning.train").info)
     else:
@@ -178,6 +223,8 @@ def _evaluate_stage(
         domain=domain,
         world=world.to_json() if world is not None else None,
         candidates=candidates,
+        task_mix=scale.task_mix,
+        prep_method=scale.prep_method,
     )
     summary = run_evaluation(cfg, out / "results", **parallel, progress=progress)
     log.info("evaluate: %s", summary)
@@ -215,7 +262,8 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     workers = workers if workers is not None or scheduler else scale.workers
     parallel = {"workers": workers, "scheduler": scheduler, "scheduler_timeout": scheduler_timeout}
-    extra = {} if state_source == "random" else {"state_source": state_source}
+    extra = {} if domain == DEFAULT_DOMAIN else {"domain": domain}
+    extra.update({} if state_source == "random" else {"state_source": state_source})
     extra.update({} if world is None else {"world": world.to_json()})
     extra.update({"candidates": candidates} if candidates != "alg1" else {})
     write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})

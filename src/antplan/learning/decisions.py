@@ -79,10 +79,11 @@ def decision_scores(
                     goals = [env.state_goal(c) for c in cands[1:]]
                     rest = exact_goal_costs(env, state, goals, planner)
                     costs = np.concatenate([[myopic.cost], rest]).astype(np.float64)
-                    exact = anticipatory_cost(env, cands, planner)
-                    est = np.asarray(estimator(env, cands), dtype=np.float64).reshape(-1)
+                    met = [env.settle(c) for c in cands]  # as A.P. scores them
+                    exact = anticipatory_cost(env, met, planner)
+                    est = np.asarray(estimator(env, met), dtype=np.float64).reshape(-1)
                     out.append(DecisionScores(env.seed, costs, exact, est))
-                state = myopic.end_state
+                state = env.settle(myopic.end_state)
     return out, total
 
 

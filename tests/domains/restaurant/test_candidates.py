@@ -12,6 +12,7 @@ from antplan.domains.restaurant.candidates import FOLLOWUP_CAP, goal_key
 from antplan.domains.restaurant.generate import generate
 from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
+from antplan.domains.restaurant.world import RELOCATE_CAPACITY
 from antplan.planning import get_planner
 from antplan.planning.simulate import simulate
 
@@ -94,7 +95,8 @@ def test_a_serve_task_brings_a_filled_jar_to_every_container():
             where = list(end.where)
             where[OBJ[j]] = c
             want = State(tuple(where), c, -1, end.dirty, end.water | 1 << OBJ[j], end.coffee)
-            assert goal_key(want) in keys, (j, m.CONTAINERS[c])
+            crowded = where.count(c) > max(RELOCATE_CAPACITY, end.where.count(c))
+            assert (goal_key(want) in keys) != crowded, (j, m.CONTAINERS[c])  # no new piles
 
 
 def test_a_solid_task_relocates_and_washes_the_knife():
@@ -105,7 +107,10 @@ def test_a_solid_task_relocates_and_washes_the_knife():
     assert end.dirty >> OBJ["knife1"] & 1  # the spread dirtied it
     cands = env.alternate_goal_states(state, task, plan, end, 5000, generator="followup")
     washed = [c for c in cands if not c.dirty >> OBJ["knife1"] & 1]
-    assert {c.where[OBJ["knife1"]] for c in washed} == set(range(m.N_CONTAINERS))
+    pile = CON["dishshelf"]  # the other nine objects: no tenth there (RELOCATE_CAPACITY)
+    assert end.where.count(pile) == 9 > RELOCATE_CAPACITY
+    want = set(range(m.N_CONTAINERS)) - {pile}
+    assert {c.where[OBJ["knife1"]] for c in washed} == want
 
 
 def test_organising_tidies_the_robots_place():
@@ -124,7 +129,7 @@ def test_organising_tidies_the_robots_place():
         (OBJ[o], c)
         for o in ("apple", "bread")
         for c in range(m.N_CONTAINERS)
-        if c != CON["cutleryshelf"]
+        if c not in (CON["cutleryshelf"], CON["dishshelf"])  # no tenth object on the nine
     }
 
 

@@ -7,7 +7,9 @@ import pytest
 from antplan.core.errors import AntplanError
 from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.generate import generate
+from antplan.domains.restaurant.goals import alternate_goal_states as alg1
 from antplan.domains.restaurant.goals import manipulated_objects
+from antplan.domains.restaurant.planners.native import NativePlanner
 from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
 from antplan.planning.simulate import validate
@@ -84,7 +86,7 @@ def test_candidates_are_the_brute_force_set_with_the_end_first(env, text, where,
     end = validate(env, start, plan, task.goal()).end
     moving = [OBJ[o] for o, _ in moves]
     assert manipulated_objects(plan) == moving
-    cands = env.alternate_goal_states(start, task, plan, end, 10**6)
+    cands = alg1(env, start, task, plan, end, 10**6)
     assert cands[0] == end and len(set(cands)) == len(cands)
     assert {c.where for c in cands} == _brute_force(env, end, moving, task)
     for cand in cands:
@@ -108,15 +110,15 @@ def test_the_cap_gives_a_deterministic_sample(env):
     task, start = Task.parse(text), _start(**where)
     plan = _carry(start, moves)
     end = validate(env, start, plan, task.goal()).end
-    full = env.alternate_goal_states(start, task, plan, end, 10**6)
+    full = alg1(env, start, task, plan, end, 10**6)
     assert len(full) == 12**3  # three objects, any container but the cleared table
-    capped = env.alternate_goal_states(start, task, plan, end, 25)
+    capped = alg1(env, start, task, plan, end, 25)
     assert len(capped) == 25 and capped[0] == end and len(set(capped)) == 25
     assert set(capped) <= set(full)
-    assert env.alternate_goal_states(start, task, plan, end, 25) == capped
-    other = env.alternate_goal_states(_start(**where, cup2="fountain"), task, plan, end, 25)
+    assert alg1(env, start, task, plan, end, 25) == capped
+    other = alg1(env, _start(**where, cup2="fountain"), task, plan, end, 25)
     assert other != capped  # the sample is seeded by the start state too
-    assert env.alternate_goal_states(start, task, plan, end, 1) == [end]
+    assert alg1(env, start, task, plan, end, 1) == [end]
 
 
 def test_a_plan_that_picks_nothing_has_only_its_end(env):
@@ -124,7 +126,7 @@ def test_a_plan_that_picks_nothing_has_only_its_end(env):
     plan = [("move", "start", "dishwasher"), ("wash", "cup1")]
     task = Task.parse("clean cup1")
     end = validate(env, start, plan, task.goal()).end
-    assert env.alternate_goal_states(start, task, plan, end, 50) == [end]
+    assert alg1(env, start, task, plan, end, 50) == [end]
 
 
 def test_manipulated_objects_are_ordered_by_their_last_place():
@@ -146,3 +148,17 @@ def test_an_unknown_generator_is_refused_in_one_line(env):
             env.initial_state, env.tasks[0][0], [], env.initial_state, 5, generator="bogus"
         )
     assert "\n" not in str(e.value)
+
+
+def test_the_env_leaves_out_candidates_that_make_a_new_pile(env):
+    from antplan.domains.restaurant.world import RELOCATE_CAPACITY
+
+    start = State(tuple([CON["dishshelf"]] * 4 + [CON["countertop"]] * 4 + [3, 4, 5, 6]))
+    task = Task.parse("clear countertop")
+    plan = NativePlanner().solve(env, start, task.goal()).actions
+    end = validate(env, start, plan, task.goal()).end
+    every = alg1(env, start, task, plan, end, 10**6)
+    kept = env.alternate_goal_states(start, task, plan, end, 10**6)
+    room = [max(RELOCATE_CAPACITY, end.where.count(c)) for c in range(m.N_CONTAINERS)]
+    fits = [c for c in every[1:] if all(c.where.count(k) <= room[k] for k in range(13))]
+    assert kept == [end, *fits] and len(fits) < len(every) - 1

@@ -442,7 +442,7 @@ def _one_fact_changes(state):
     return out
 
 
-def test_state_goal_pins_every_fact_but_the_robot_and_transients(env):
+def test_state_goal_pins_every_fact_but_the_robot_and_absent_transients(env):
     rng = np.random.default_rng(5)
     states = [env.initial_state, *env.sample_states(3)]
     for _ in range(5):
@@ -456,8 +456,11 @@ def test_state_goal_pins_every_fact_but_the_robot_and_transients(env):
             env.check_state(other)
             assert not env.satisfies(other, goal), (state, other)
         moved = replace(state, robot=(state.robot + 1) % m.N_PLACES)
-        served = replace(state, sandwich=not state.sandwich, fruit=not state.fruit)
+        served = replace(state, sandwich=True, fruit=True)
         assert env.satisfies(moved, goal) and env.satisfies(served, goal)
+        for flag in ("sandwich", "fruit"):  # a served product is pinned (the task needs it)
+            made = replace(state, **{flag: True})
+            assert not env.satisfies(replace(made, **{flag: False}), env.state_goal(made))
     held = make(held="mug1", water=["mug1"])
     goal = env.state_goal(held)
     assert ("hand-free",) not in goal.atoms and env.satisfies(held, goal)
@@ -487,7 +490,12 @@ def test_random_state_follows_the_follow_ups_scheme(env):
 def test_random_state_honours_the_config():
     env = generate(2, RestaurantConfig(max_objects=0, p_dirty=1.0, p_machine_water=0.0))
     s = env.random_state(np.random.default_rng(0))
-    assert s.where == (CON["servingtable3"],) * m.N_OBJECTS
+    # the last table takes everything, up to RELOCATE_CAPACITY; the rest spread evenly
+    from antplan.domains.restaurant.world import RELOCATE_CAPACITY
+
+    assert s.where.count(CON["servingtable3"]) == RELOCATE_CAPACITY
+    others = [s.where.count(c) for c in range(m.N_CONTAINERS) if c not in (0, CON["servingtable3"])]
+    assert max(others) - min(others) <= 1 and sum(others) == m.N_OBJECTS - RELOCATE_CAPACITY
     assert s.dirty == m.WASHABLE and not s.machine_water
 
 
@@ -652,3 +660,26 @@ def test_describe_is_one_line(env):
     assert "\n" not in text and "restaurant" in text and "41 tasks" in text
     assert env.robot_place(env.initial_state) == "start"
     assert "water in cup1" in env.describe_task(env.tasks[0][0])
+
+
+def test_relocate_respects_the_container_capacity(env):
+    from antplan.domains.restaurant.world import RELOCATE_CAPACITY
+
+    rng = np.random.default_rng(11)
+    state, seen = env.initial_state, set()
+    for _ in range(3000):  # a random walk of proposals: annealing at infinite temperature
+        nxt = env.relocate(state, rng)
+        env.check_state(nxt)
+        moved = [o for o in range(m.N_OBJECTS) if nxt.where[o] != state.where[o]]
+        assert len(moved) <= 1
+        if moved:
+            to = nxt.where[moved[0]]
+            assert sum(c == to for c in nxt.where) <= RELOCATE_CAPACITY and nxt.robot == to
+            seen.add(to)
+        state = nxt
+    assert max(np.bincount([c for c in state.where if c >= 0])) <= RELOCATE_CAPACITY
+    assert len(seen) == m.N_CONTAINERS  # every container is reached
+    full = State(tuple([2] * 5 + [3] * 5 + [4] * 2))
+    for _ in range(50):  # only container 4 and the others with room take an object
+        nxt = env.relocate(full, rng)
+        assert all(sum(c == k for c in nxt.where) <= RELOCATE_CAPACITY for k in range(13))

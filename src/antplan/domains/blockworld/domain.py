@@ -27,6 +27,14 @@ PLANNERS: dict[str, PlannerSpec] = {
         "pure-Python macro A* (reference)",
     ),
 }
+PUBLISHED = {
+    "label": "Paper",
+    "source": "Dhakal, Talukder, Stein, Anticipatory Planning, paper Table I, 32 envs x 100 "
+    "sequences x 10 tasks",
+    "avg_cost": {"myopic": 827.8, "ap": 785.1, "prep-myopic": 779.0, "prep-ap": 735.9},
+}
+"""The paper's Table I: average cost per task, shown beside ours by the report (its
+improvements over myopic are derived from these)."""
 
 
 class Blockworld:
@@ -40,6 +48,7 @@ class Blockworld:
     a task's cost is travel (issue 15)."""
     fd_search = None  # the paper's astar(hmax())
     max_ground_actions = 512  # the default world needs at most 468 (the gym's Discrete size)
+    published = PUBLISHED
     graph = SimpleNamespace(
         feature_schema_version=graph.FEATURE_SCHEMA_VERSION,
         n_features=graph.N_FEATURES,

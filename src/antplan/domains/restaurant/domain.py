@@ -48,6 +48,46 @@ class _Graph:
         return getattr(module, self._NAMES[name])
 
 
+_RESTAURANT_RUN = {
+    "task_mix": "family",
+    "prep_method": "anneal",
+    "policies": ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep"),
+}
+REPRODUCE_SCALES = {
+    "smoke": {
+        **_RESTAURANT_RUN,
+        "train_envs": (0, 6), "test_envs": (10000, 10002), "states": 30, "epochs": 2,
+        "eval_envs": (20000, 20002), "sequences": 2, "length": 8, "prep_iterations": 100,
+        "oracle_envs": 1, "decision_envs": 1, "decision_sequences": 1, "decision_length": 5,
+        "budget_s": 60, "workers": 1,
+    },
+    "small": {
+        **_RESTAURANT_RUN,
+        "train_envs": (0, 20), "test_envs": (10000, 10004), "states": 200, "epochs": 5,
+        "eval_envs": (20000, 20004), "sequences": 10, "length": 40, "prep_iterations": 1000,
+        "oracle_envs": 2, "decision_envs": 2, "decision_sequences": 2, "decision_length": 10,
+        "budget_s": 300,
+    },
+    "paper": {
+        **_RESTAURANT_RUN,
+        "train_envs": (0, 20), "test_envs": (10000, 10004), "states": 500, "epochs": 10,
+        "eval_envs": (20000, 20016), "sequences": 50, "length": 40, "prep_iterations": 5000,
+        "oracle_envs": 8, "decision_envs": 4, "decision_sequences": 2, "decision_length": 10,
+        "budget_s": 1800,
+    },
+}  # fmt: skip
+"""``antplan reproduce --domain restaurant`` sizes (overrides of
+``antplan.experiments.reproduce.Scale``): the follow-up's 20 training maps x 500 states, its
+40-task sequences with the family mix and 5000 annealing steps at paper scale."""
+PUBLISHED = {
+    "label": "Follow-up",
+    "source": "Talukder, Arnob, Stein, ICRA 2025, restaurant (no intervals; not optimal plans)",
+    "improvement_pct": {"ap": 31.5, "prep-ap": 42.5},
+}
+"""The follow-up's reported cost reduction against myopic, in percent (its -31.5 % and
+-42.5 %), shown beside ours by the report."""
+
+
 class Restaurant:
     """A kitchen and a serving room, 13 containers, 12 objects (the ICRA 2025 follow-up)."""
 
@@ -59,6 +99,8 @@ class Restaurant:
     """hmax cannot finish the coffee tasks in time and LM-cut alone some solid ones; the max of
     two admissible heuristics is admissible, and iPDB without a time bound is deterministic."""
     max_ground_actions = len(GROUND_ACTIONS)  # 641, the same in every restaurant
+    reproduce_scales = REPRODUCE_SCALES
+    published = PUBLISHED
 
     def default_config(self) -> RestaurantConfig:
         return RestaurantConfig()

@@ -120,6 +120,24 @@ def _has(mask: int, o: int) -> bool:
     return bool(mask >> o & 1)
 
 
+def _loads(state: State) -> list[int]:
+    """The number of objects standing on each container."""
+    load = [0] * m.N_CONTAINERS
+    for c in state.where:
+        load[c] += c >= 0
+    return load
+
+
+RELOCATE_CAPACITY = 5
+"""Most objects annealing's proposals and the alternate goal states leave on one container.
+The follow-up has no limit; ours keeps the exact planner's tasks (``clear`` above all) within
+its node limit: with the paper-scale estimator, unlimited annealing piles 8-9 of the 12
+objects on one container, where the optimal plan of ``clear`` exceeds 2 million expansions
+(7 objects take seconds, 5 milliseconds), and Alg. 1's candidates of a ``clear`` can stack
+every cleared object on one container. Random start states hold at most 2 per container
+(``max_objects``)."""
+
+
 @dataclass(eq=False)
 class Env:
     """A generated restaurant: floor plan, move costs, initial state and task distribution."""
@@ -209,7 +227,9 @@ class Env:
 
     def state_goal(self, state: State) -> Goal:
         """The exact-state goal: every placed object's container, the hand (if free), dirt of
-        every washable, the contents of every fillable, the coffee machine's tank."""
+        every washable, the contents of every fillable, the coffee machine's tank, and the
+        served products that are there (a goal cannot ask for their absence, and no optimal
+        plan makes one it is not asked for: each costs a recipe)."""
         atoms: list[Atom] = [
             ("at", m.OBJECTS[o], m.CONTAINERS[c]) for o, c in enumerate(state.where) if c >= 0
         ]
@@ -225,6 +245,10 @@ class Env:
             else:
                 atoms.append(("empty", m.OBJECTS[o]))
         atoms.append(("machine-water",) if state.machine_water else ("machine-dry",))
+        if state.sandwich:
+            atoms.append(("spread-applied", m.OBJECTS[m.BREAD]))
+        if state.fruit:
+            atoms.append(("in-bowl", m.OBJECTS[m.APPLE], m.OBJECTS[m.BOWL]))
         return Goal(tuple(atoms))
 
     def check_task(self, task: Task) -> None:
@@ -287,8 +311,10 @@ class Env:
     def random_state(self, rng: np.random.Generator) -> State:
         """A start state of a task sequence, the follow-up's scheme: the objects shuffled, each
         container but the fountain takes the next 0..``max_objects`` of them in order (kitchen,
-        then serving room; the last table takes the rest), every washable dirty with
-        ``p_dirty``, the tank filled with ``p_machine_water``, nothing filled, robot at start."""
+        then serving room; the last table takes the rest, up to :data:`RELOCATE_CAPACITY`, and
+        what is left goes to the least loaded containers, first in order), every washable dirty
+        with ``p_dirty``, the tank filled with ``p_machine_water``, nothing filled, robot at
+        start."""
         cfg = self.config
         order = [int(o) for o in rng.permutation(m.N_OBJECTS)]
         targets = [c for c in range(m.N_CONTAINERS) if c != m.FOUNTAIN]
@@ -301,6 +327,12 @@ class Env:
             for o in order[pos : pos + n]:
                 where[o] = c
             pos += n
+        load = [where.count(c) for c in range(m.N_CONTAINERS)]
+        for o in order[pos - n + RELOCATE_CAPACITY :] if n > RELOCATE_CAPACITY else ():
+            c = min(targets, key=lambda k: (load[k], k))  # the follow-up's pile, spread
+            load[where[o]] -= 1
+            load[c] += 1
+            where[o] = c
         dirty = sum(1 << o for o in m.bits(m.WASHABLE) if rng.random() < cfg.p_dirty)
         machine = bool(rng.random() < cfg.p_machine_water)
         return State(tuple(where), m.START, -1, dirty, 0, 0, machine)
@@ -346,15 +378,19 @@ class Env:
     ) -> list[State]:
         """G_tau of Alg. 1 (:mod:`antplan.domains.restaurant.goals`), widened by ``generator``
         (``alg1``, ``followup:K``, ``wide:K``: :mod:`~antplan.domains.restaurant.candidates`);
-        at most ``limit`` states, the plan's end state first."""
+        at most ``limit`` states, the plan's end state first, and no other that stacks more
+        than :data:`RELOCATE_CAPACITY` objects on a container that holds fewer in the end state
+        (the exact planner's tasks from such a pile, ``clear`` above all, can exceed its node
+        limit)."""
         from antplan.domains.restaurant.candidates import parse, widen
         from antplan.domains.restaurant.goals import alternate_goal_states, manipulated_objects
 
         spec = parse(generator)
         base = alternate_goal_states(self, state, task, plan, end, limit)
-        if spec.k == 0:
-            return base
-        return widen(self, state, task, base, manipulated_objects(plan), spec, limit)
+        if spec.k:
+            base = widen(self, state, task, base, manipulated_objects(plan), spec, limit)
+        room = [max(RELOCATE_CAPACITY, n) for n in _loads(base[0])]
+        return [base[0], *(c for c in base[1:] if all(map(int.__le__, _loads(c), room)))]
 
     def waypoints(self, state: State, plan: Sequence[Action]) -> list[Waypoint]:
         """The state after every ``place`` along ``plan`` (hand empty), with the cost so far."""
@@ -374,15 +410,21 @@ class Env:
     # -- preparation proposals and the task mix -------------------------------------------
     def relocate(self, state: State, rng: np.random.Generator) -> State:
         """Simulated annealing's proposal (the follow-up's ``change_state``): one uniformly
-        random placed object onto a uniformly random other container, the robot there; a
-        jar is filled with water on the way (``fill_up_jar_n_place``). Dirt, the tank and the
-        hand stay (the follow-up's "place and clean" does not clean). Nothing placed: ``state``."""
+        random placed object onto a uniformly random other container holding fewer than
+        :data:`RELOCATE_CAPACITY` objects, the robot there; a jar is filled with water on the
+        way (``fill_up_jar_n_place``). Dirt, the tank and the hand stay (the follow-up's
+        "place and clean" does not clean). Nothing placed, or nowhere to go: ``state``."""
         placed = [o for o, c in enumerate(state.where) if c >= 0]
         if not placed:
             return state
         o = placed[int(rng.integers(len(placed)))]
-        c = int(rng.integers(m.N_CONTAINERS - 1))
-        c += c >= state.where[o]
+        load = _loads(state)
+        room = [
+            c for c in range(m.N_CONTAINERS) if c != state.where[o] and load[c] < RELOCATE_CAPACITY
+        ]
+        if not room:
+            return state
+        c = room[int(rng.integers(len(room)))]
         where = state.where[:o] + (c,) + state.where[o + 1 :]
         water = state.water | (1 << o if _has(m.JARS, o) else 0)
         return replace(state, where=where, robot=c, water=water)

@@ -7,7 +7,11 @@ release the GIL and may share the work among ``threads`` C++ threads:
 * ``solve_many(env, state, goals) -> (G,) int64``: one state's task costs (V_AP's inner loop),
 * ``cost_matrix(env, states, goals) -> (N, G) int64``,
 
--1 where a goal is unsolvable. The compiled environment and goals are cached in ``env.memo``.
+-1 where a goal is unsolvable. For the oracle (:mod:`antplan.anticipation.planners`):
+``lower_bounds(env, states, goals) -> (N, G) int64``, the search heuristic (admissible, no
+search) that its branch and bound on the exact V_AP reads, and ``plan_ends(env, state,
+targets)``, the (cost, end state) of the optimal plan to each target state as an exact goal.
+The compiled environment and goals are cached in ``env.memo``.
 """
 
 from __future__ import annotations
@@ -39,8 +43,12 @@ else:
         _IMPORT_ERROR = f"antplan._restaurant has ABI {_restaurant.abi_version()}"
         _restaurant = None
 
+BEYOND_NODE_LIMIT = -2
+"""``plan_ends``'s cost of a target whose search exceeded the node limit (A.P. then leaves
+that candidate out: its plan would rearrange many objects at once)."""
 _PROBLEM_KEY = "native.problem"
 _GOALS_KEY = "native.goals"
+_EXACT_KEY = "native.exact_goals"
 _MAX_CACHED_GOALS = 20_000
 
 # Step codes of the C++ planner (enum Op in native/restaurant.hpp) -> action tuples.
@@ -104,10 +112,15 @@ def compile_goal(env: Env, goal: Goal):
             )  # fmt: skip
         except ValueError as exc:
             raise AntplanError(f"goal {goal}: {exc}") from None
-        if len(goals) >= _MAX_CACHED_GOALS:
-            goals.clear()
-        goals[goal] = handle
+        _remember(goals, goal, handle)
     return handle
+
+
+def _remember(cache: dict, key, handle) -> None:
+    """Cache a compiled goal, starting over once :data:`_MAX_CACHED_GOALS` are held."""
+    if len(cache) >= _MAX_CACHED_GOALS:
+        cache.clear()
+    cache[key] = handle
 
 
 def state_row(state: State) -> list[int]:
@@ -140,6 +153,65 @@ def state_rows(env: Env, states: Sequence[State]) -> np.ndarray:
         for s in states:
             env.check_state(s)
     return np.ascontiguousarray(out, dtype=np.int32)
+
+
+def state_goal_args(target: State) -> tuple:
+    """The C++ ``Problem.goal`` arguments of ``env.state_goal(target)`` (as
+    :func:`compile_goal` passes them), straight from the state's fields."""
+    water = target.water & m.FILLABLE
+    coffee = target.coffee & m.FILLABLE & ~water
+    dirty = target.dirty & m.WASHABLE
+    return (
+        np.array(target.where, dtype=np.int32), target.held == -1, water, coffee,
+        m.FILLABLE & ~(water | coffee), m.WASHABLE & ~dirty, dirty, 0, bool(target.sandwich),
+        bool(target.fruit), int(bool(target.machine_water)),
+    )  # fmt: skip
+
+
+def compile_state_goal(env: Env, target: State):
+    """``compile_goal(env, env.state_goal(target))`` without building the goal's atoms
+    (:func:`state_goal_args`); ``target`` is checked once, the handle cached by state."""
+    goals = env.memo.setdefault(_EXACT_KEY, {})
+    handle = goals.get(target)
+    if handle is None:
+        env.check_state(target)
+        try:
+            handle = compile_env(env).goal(*state_goal_args(target))
+        except ValueError as exc:
+            raise AntplanError(f"target {target}: {exc}") from None
+        _remember(goals, target, handle)
+    return handle
+
+
+def replay_steps(state: State, steps: Sequence[tuple[int, int, int, int]]) -> State:
+    """Where the C++ steps ``(op, a, b, c)`` lead from ``state``, preconditions unchecked: the
+    ``Env.plan_end`` of their :func:`step_action` tuples, without the name look-ups."""
+    where, robot, held = list(state.where), state.robot, state.held
+    dirty, water, coffee = state.dirty, state.water, state.coffee
+    tank, sandwich, fruit = state.machine_water, state.sandwich, state.fruit
+    for op, a, b, _ in steps:
+        bit = 1 << a
+        if op == 0:
+            robot = b
+        elif op == 1:
+            where[a], held = -1, a
+        elif op == 2:
+            where[a], held = b, -1
+        elif op in (3, 4):
+            water |= bit
+        elif op in (5, 6):
+            water, tank = water & ~bit, tank or op == 5
+        elif op == 7:
+            coffee, dirty, tank = coffee | bit, dirty | bit, False
+        elif op == 8:
+            dirty &= ~bit
+        elif op == 9:
+            sandwich, dirty = True, dirty | 1 << m.KNIFE
+        elif op == 10:
+            fruit, dirty = True, dirty | 1 << m.KNIFE | 1 << m.BOWL
+        else:
+            raise AntplanError(f"native planner: unknown step code {op}")
+    return State(tuple(where), robot, held, dirty, water, coffee, tank, sandwich, fruit)
 
 
 def step_action(op: int, a: int, b: int, c: int) -> Action:
@@ -231,3 +303,70 @@ class NativePlanner:
     def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
         """Optimal costs ``(len(goals),)`` of ``goals`` from ``state``."""
         return self.cost_matrix(env, [state], goals)[0]
+
+    def lower_bounds(self, env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+        """Admissible lower bounds of :meth:`cost_matrix`: ``(len(states), len(goals))`` int64.
+
+        The search's heuristic at each start state (no search; about 2 us per pair, so a
+        Python loop over the C++ call suffices). Where it detects a dead end (-1: the goal is
+        unsolvable, its cost infinite; ``cost_matrix`` says -1) the bound is 0: finite, below
+        every cost, and the bound least likely to prune the state, so an exact V_AP of it
+        still reports the unsolvable task as the unpruned oracle would.
+        """
+        prob = compile_env(env)
+        handles = [compile_goal(env, g) for g in goals]
+        states = list(states)
+        rows = state_rows(env, states).tolist()
+        out = np.zeros((len(rows), len(handles)), dtype=np.int64)
+        for i, row in enumerate(rows):
+            try:
+                out[i] = [prob.heuristic(row, h) for h in handles]
+            except (ValueError, TypeError) as exc:
+                env.check_state(states[i])  # the friendlier message, with object names
+                raise AntplanError(f"states[{i}]: {exc}") from None
+        np.maximum(out, 0, out=out)  # -1 (a detected dead end) -> 0, still a lower bound
+        return out
+
+    def target_bounds(self, env: Env, state: State, targets: Sequence[State]) -> np.ndarray:
+        """Admissible lower bounds ``(len(targets),)`` int64 of the optimal cost from
+        ``state`` to each target as an exact goal (what :meth:`plan_ends` plans); a detected
+        dead end gives 0, as in :meth:`lower_bounds`."""
+        prob = compile_env(env)
+        env.check_state(state)
+        row = state_row(state)
+        out = np.zeros(len(targets), dtype=np.int64)
+        for i, target in enumerate(targets):
+            if not isinstance(target, State):
+                raise AntplanError(
+                    f"targets: expected restaurant States, got {type(target).__name__}"
+                )
+            out[i] = prob.heuristic(row, compile_state_goal(env, target))
+        np.maximum(out, 0, out=out)
+        return out
+
+    def plan_ends(
+        self, env: Env, state: State, targets: Sequence[State]
+    ) -> list[tuple[int, State]]:
+        """(cost, end state) of the optimal plan from ``state`` to each target as an exact goal
+        (``env.state_goal(target)``): the plan :meth:`solve` finds, its end (the robot's place
+        included) replayed from the C++ steps; cost -1 (end ``state``) where unsolvable, -2
+        where the search exceeded ``max_nodes`` (:data:`BEYOND_NODE_LIMIT`).
+
+        The same search as solving each, minus the Python goal building, action tuples and
+        replay by name (about half the time per target)."""
+        prob = compile_env(env)
+        env.check_state(state)
+        row = state_row(state)
+        out = []
+        for target in targets:
+            if not isinstance(target, State):
+                raise AntplanError(
+                    f"targets: expected restaurant States, got {type(target).__name__}"
+                )
+            handle = compile_state_goal(env, target)
+            try:
+                cost, steps, _, _ = prob.solve(row, handle, True, self.max_nodes)
+            except (ValueError, TypeError) as exc:  # checked above: not expected
+                raise AntplanError(f"state: {exc}") from None
+            out.append((int(cost), replay_steps(state, steps) if cost >= 0 else state))
+        return out

@@ -1,0 +1,101 @@
+"""The learned A.P.'s branch and bound over its candidates' plan costs (``_pruned_costs``: a
+planner with ``target_bounds`` and ``plan_ends``) decides exactly as planning every candidate,
+and plans fewer of them. Restaurant states, crowded ones included (a ``clear`` of 5 objects has
+thousands of candidates)."""
+
+import numpy as np
+import pytest
+
+from antplan.anticipation.planners import BEYOND_NODE_LIMIT, Anticipatory, exact_estimator
+from antplan.domains import get_domain
+from antplan.domains.restaurant import model as m
+from antplan.domains.restaurant.state import State
+from antplan.planning import get_planner
+from antplan.planning.simulate import validate
+from markers import requires_native
+from planner_helpers import Plain, walk
+
+DOMAIN = get_domain("restaurant")
+
+
+class Counting:
+    """The native planner, counting the candidates ``plan_ends`` plans."""
+
+    def __init__(self, inner):
+        self.inner, self.name, self.planned = inner, inner.name, 0
+        self.capabilities = inner.capabilities
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def plan_ends(self, env, state, targets):
+        self.planned += len(targets)
+        return self.inner.plan_ends(env, state, targets)
+
+
+def learned(env, states):
+    """A state-dependent stand-in estimator: objects far from the serving tables cost."""
+    return np.array([sum((c * 37 + o * 11) % 23 for o, c in enumerate(s.where)) for s in states],
+                    dtype=np.float64)  # fmt: skip
+
+
+def _decisions(env, rng, n):
+    crowded = State(tuple([m.COUNTERTOP] * 5 + [m.DISHWASHER] * 4 + [3, 4, 5]))
+    tasks = [t for t, _ in env.tasks]
+    clear = [t for t in tasks if str(t).startswith("clear")]
+    out = [(crowded, t) for t in clear]
+    for _ in range(n):
+        start = walk(env, env.random_state(rng), rng, int(rng.integers(0, 6)))
+        out.append((start, tasks[int(rng.integers(len(tasks)))]))
+    return out
+
+
+@requires_native
+@pytest.mark.parametrize("generator, weight", [("alg1", 1.0), ("followup:1", 5.0)])
+def test_pruned_choice_equals_planning_every_candidate(generator, weight):
+    native = get_planner("native", domain="restaurant")
+    rng = np.random.default_rng(3)
+    counted = Counting(native)
+    fast = Anticipatory(learned, counted, generator=generator, weight=weight, max_candidates=800)
+    slow = Anticipatory(learned, Plain(native), generator=generator, weight=weight,
+                        max_candidates=800)  # fmt: skip
+    total = 0
+    for seed in (20000, 20001):
+        env = DOMAIN.generate(seed, DOMAIN.default_config())
+        for state, task in _decisions(env, rng, 12):
+            a, b = fast(env, state, task), slow(env, state, task)
+            assert (a.cost, a.actions, a.end_state, a.stats) == (b.cost, b.actions, b.end_state,
+                                                                 b.stats)  # fmt: skip
+            total += a.stats["candidates"] - 1
+    assert total > 1000 and counted.planned < total / 4  # most candidates never planned
+
+
+class Limited(Counting):
+    """``plan_ends`` gives up (``BEYOND_NODE_LIMIT``) on every other candidate."""
+
+    def plan_ends(self, env, state, targets):
+        out = self.inner.plan_ends(env, state, targets)
+        return [
+            (BEYOND_NODE_LIMIT, state) if hash(t) % 2 else r
+            for t, r in zip(targets, out, strict=True)
+        ]
+
+
+@requires_native
+@pytest.mark.parametrize("policy", ["ap", "oracle-ap"])
+def test_candidates_beyond_the_node_limit_are_left_out(policy):
+    native = get_planner("native", domain="restaurant")
+    env = DOMAIN.generate(20000, DOMAIN.default_config())
+    limited = Limited(native)
+    est = learned if policy == "ap" else exact_estimator(native)
+    pol = Anticipatory(est, limited, exact_ends=policy == "oracle-ap", max_candidates=200)
+    rng, seen = np.random.default_rng(4), 0
+    for state, task in _decisions(env, rng, 10):
+        d = pol(env, state, task)
+        validate(env, state, d.actions, task.goal())  # the plan is real and does the task
+        cands = pol.candidates(env, state, task)[1]
+        if policy == "oracle-ap":  # the oracle's list without the left-out candidates
+            cands = cands[:1] + [c for c in cands[1:] if hash(c) % 2 == 0]
+        assert d.stats["chosen"] == 0 or hash(cands[d.stats["chosen"]]) % 2 == 0
+        seen += d.stats["chosen"] > 0
+    assert seen >= 1
