@@ -1,7 +1,8 @@
 """The learned A.P.'s branch and bound over its candidates' plan costs (``_pruned_costs``: a
-planner with ``target_bounds`` and ``plan_ends``) decides exactly as planning every candidate,
-and plans fewer of them. Restaurant states, crowded ones included (a ``clear`` of 5 objects has
-thousands of candidates)."""
+planner with ``target_bounds`` and ``plan_ends``) and the oracle's over plan costs and exact
+V_AP (``_pruned_oracle``: also ``end_bounds``) decide exactly as planning (and scoring) every
+candidate, and plan fewer of them. Restaurant states, crowded ones included (a ``clear`` of 5
+objects has thousands of candidates)."""
 
 import numpy as np
 import pytest
@@ -94,8 +95,48 @@ def test_candidates_beyond_the_node_limit_are_left_out(policy):
         d = pol(env, state, task)
         validate(env, state, d.actions, task.goal())  # the plan is real and does the task
         cands = pol.candidates(env, state, task)[1]
-        if policy == "oracle-ap":  # the oracle's list without the left-out candidates
-            cands = cands[:1] + [c for c in cands[1:] if hash(c) % 2 == 0]
         assert d.stats["chosen"] == 0 or hash(cands[d.stats["chosen"]]) % 2 == 0
         seen += d.stats["chosen"] > 0
     assert seen >= 1
+
+
+@requires_native
+@pytest.mark.parametrize("weight", [1.0, 5.0])
+def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight):
+    native = get_planner("native", domain="restaurant")
+    rng = np.random.default_rng(5)
+    counted = Counting(native)
+    fast = Anticipatory(exact_estimator(native), counted, exact_ends=True, weight=weight,
+                        max_candidates=300)  # fmt: skip
+    slow = Anticipatory(exact_estimator(Plain(native)), Plain(native), exact_ends=True,
+                        weight=weight, max_candidates=300)  # fmt: skip
+    total = 0
+    env = DOMAIN.generate(20001, DOMAIN.default_config())
+    for state, task in _decisions(env, rng, 10):
+        a, b = fast(env, state, task), slow(env, state, task)
+        assert (a.cost, a.actions, a.end_state, a.stats) == (b.cost, b.actions, b.end_state,
+                                                             b.stats)  # fmt: skip
+        total += a.stats["candidates"] - 1
+    # weight 5 multiplies the V_AP bound's slack by 5: fewer are pruned
+    assert total > 500 and counted.planned < total * (0.5 if weight == 1 else 0.9)
+
+
+@requires_native
+def test_end_bounds_bound_every_end_state():
+    """``end_bounds`` is below the exact task costs at the settled end of every candidate's
+    plan, wherever the robot ends."""
+    from antplan.anticipation.cost import task_costs
+
+    native = get_planner("native", domain="restaurant")
+    env = DOMAIN.generate(20002, DOMAIN.default_config())
+    goals = [t.goal() for t, _ in env.tasks]
+    pol = Anticipatory(learned, native, max_candidates=30)
+    rng, checked = np.random.default_rng(6), 0
+    for state, task in _decisions(env, rng, 6)[-6:]:
+        cands = pol.candidates(env, state, task)[1]
+        ends = [end for _, end in native.plan_ends(env, state, cands)]
+        exact = task_costs(env, [env.settle(e) for e in ends], native)
+        bounds = native.end_bounds(env, cands, goals)
+        assert (bounds <= exact).all() and (bounds > 0).any()
+        checked += len(cands)
+    assert checked > 20

@@ -4,6 +4,7 @@ the follow-up's family task mix and annealing), and the scales of :func:`scale_f
 import json
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,6 +51,7 @@ def test_the_restaurant_scales_are_the_domains_overrides():
         for field in untouched:
             assert getattr(scale, field) == getattr(SCALES[name], field), (name, field)
         assert scale.task_mix == "family" and scale.prep_method == "anneal"
+        assert scale.candidates == "followup:1" and SCALES[name].candidates == "alg1"
         assert scale != SCALES[name]
 
 
@@ -89,16 +91,23 @@ def test_reproduce_restaurant_smoke_end_to_end(tmp_path, capsys):
     recorded = json.loads((out / "scale.json").read_text())
     assert recorded["task_mix"] == "family" and recorded["prep_method"] == "anneal"
     assert recorded["length"] == scale.length == 8
+    assert recorded["candidates"] == "followup:1"
 
     doc = json.loads((out / "results" / "config.json").read_text())["config"]
     assert doc["domain"] == "restaurant"
     assert doc["task_mix"] == "family" and doc["prep_method"] == "anneal"
     assert doc["planners"] == list(scale.policies) and doc["length"] == scale.length
     assert doc["prep_iterations"] == scale.prep_iterations
+    assert doc["candidates"] == "followup:1"  # the scale's generator reaches the evaluation
     cfg = ev.load_config(out / "results")
     assert (cfg.domain, cfg.task_mix, cfg.prep_method) == ("restaurant", "family", "anneal")
 
-    # every sequence: `length` tasks with the family mix, the same for every policy
+    _check_sequences(out, scale, cfg, table)
+
+
+def _check_sequences(out, scale, cfg, table) -> None:
+    """Every sequence: ``length`` tasks with the family mix, the same for every policy; the
+    prep policies prepared (on their first row), the others did not."""
     rows = ev.load_rows(out / "results")
     want_mix = dict(zip(FAMILIES, mix_counts(scale.length), strict=True))
     sequences = {}
@@ -118,7 +127,6 @@ def test_reproduce_restaurant_smoke_end_to_end(tmp_path, capsys):
         env = cfg.generate(env_seed)
         _, drawn = ev.sequence_setup(cfg, env, seq)
         assert [str(t) for t in drawn] == ordered
-    # the prep policies prepared (on their first row), the others did not
     first = rows["index"] == 0
     for planner in scale.policies:
         mine = rows["planner"] == planner
@@ -126,3 +134,28 @@ def test_reproduce_restaurant_smoke_end_to_end(tmp_path, capsys):
             assert (rows["prep_cost"][mine & ~first] == 0).all()
         else:
             assert (rows["prep_cost"][mine] == 0).all()
+
+
+@pytest.mark.parametrize(
+    "flags, want", [([], None), (["--candidates", "alg1"], "alg1"), (["--candidates", "followup"],
+                                                                     "followup:1")]
+)  # fmt: skip
+def test_the_command_passes_candidates_only_when_given(tmp_path, monkeypatch, flags, want):
+    """``antplan reproduce`` leaves the generator to the scale (restaurant: ``followup:1``)
+    unless ``--candidates`` names one, spelled canonically."""
+    from antplan.cli import main
+    from antplan.experiments import reproduce as module
+
+    seen = {}
+
+    def fake(scale, out, **kw):
+        seen.update(kw, scale=scale)
+        (Path(out) / "report").mkdir(parents=True)
+        (Path(out) / "report" / "table.md").write_text("table\n")
+        return {}
+
+    monkeypatch.setattr(module, "reproduce", fake)
+    out = tmp_path / "r"
+    argv = ["reproduce", "--domain", "restaurant", "--scale", "smoke", "-o", str(out), *flags]
+    assert main(argv) == 0
+    assert seen["candidates"] == want and seen["scale"].candidates == "followup:1"

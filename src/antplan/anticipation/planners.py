@@ -16,12 +16,14 @@ for capabilities, never by name.
   myopic end state, whose plan is then executed as is. Otherwise only the chosen candidate is
   planned for its actions. Every state is estimated as the next task starts from it,
   ``env.settle(s')`` (the identity in the blockworld).
-* ``oracle-ap``: the same with the exact V_AP (Eq. 3). Every candidate is planned and scored at
+* ``oracle-ap``: the same with the exact V_AP (Eq. 3). Every candidate is scored at
   the end state its plan actually reaches (the robot's place included), so the choice is exactly
   the argmin of V*_{s'}(s0) + V_AP(end state) over G_tau. A planner with ``plan_ends`` gives
   every candidate's (cost, end) in one batch (only the chosen one is planned for its actions),
   and one with ``lower_bounds`` lets the exact V_AP be computed only where it can decide the
-  argmin (branch and bound: the same choice, ties included).
+  argmin (branch and bound: the same choice, ties included). With ``target_bounds`` and
+  ``end_bounds`` too (the restaurant), candidates are planned only where they can decide it
+  (:func:`_pruned_oracle`).
 * ``prep-myopic``, ``prep-ap``, ``oracle-prep``: the above after task-free preparation
   (:mod:`antplan.anticipation.prepare`; oracle-prep prepares on the exact V_AP and then plans
   as oracle-ap).
@@ -268,6 +270,53 @@ def _pruned_costs(
     return costs
 
 
+def _pruned_oracle(
+    planner: Planner, estimator: ValueEstimator, env: Env, state: State, first: tuple,
+    cands: Sequence[State], weight: float,
+) -> tuple[list, np.ndarray, np.ndarray] | None:  # fmt: skip
+    """The oracle's argmin of cost + ``weight`` x exact V_AP(settled end state) by branch and
+    bound: (plans, costs, estimates) whose :meth:`Anticipatory._pick` is that of planning and
+    scoring every candidate, ties included.
+
+    Candidates are taken in the order of an admissible key, the planner's ``target_bounds`` of
+    the plan cost + ``weight`` x the V_AP of the V_AP planner's ``end_bounds`` (any end state a
+    plan to the candidate can reach); each is planned while its key is within the best exact
+    total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
+    others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
+    the node limit gets an infinite cost. None (plan them all) without those methods."""
+    marked = getattr(estimator, "vap_backend", None)
+    if marked is None or len(cands) < 3 or getattr(planner, "target_bounds", None) is None:
+        return None
+    vplanner = _backend(marked[0], env)
+    if getattr(vplanner, "end_bounds", None) is None or not hasattr(planner, "plan_ends"):
+        return None
+    from antplan.anticipation.cost import expected_cost, task_costs
+
+    goals = [t.goal() for t, _ in env.tasks]
+    costs = np.concatenate([[float(first[0])], planner.target_bounds(env, state, cands[1:])])
+    exact0 = task_costs(env, [env.settle(first[2])], vplanner)
+    matrix = np.concatenate([exact0, vplanner.end_bounds(env, cands[1:], goals)]).astype(np.int64)
+    key = costs + weight * expected_cost(env, matrix)
+    plans: list = [first] + [None] * (len(cands) - 1)
+    best = float(key[0])
+    for i in (np.argsort(key[1:], kind="stable") + 1).tolist():
+        if key[i] > best + _slack(best):
+            break  # sorted: every later candidate's total is above the best too
+        ((cost, end),) = planner.plan_ends(env, state, [cands[i]])
+        if cost == BEYOND_NODE_LIMIT:
+            costs[i] = np.inf  # left out: never chosen
+            continue
+        if cost < 0:
+            raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
+        plans[i], costs[i] = (int(cost), None, end), cost
+        matrix[i] = vplanner.lower_bounds(env, [env.settle(end)], goals)[0]
+        if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
+            continue
+        matrix[i] = task_costs(env, [env.settle(end)], vplanner)[0]
+        best = min(best, float(cost + weight * expected_cost(env, matrix[i : i + 1])[0]))
+    return plans, costs, expected_cost(env, matrix)
+
+
 class Myopic:
     """The optimal plan for the task alone (N.L. Myopic)."""
 
@@ -285,7 +334,7 @@ class Myopic:
 class Anticipatory:
     """Alg. 1: argmin over G_tau of V*_{s'}(s0) + estimate(s'); ties -> the myopic end state.
 
-    ``exact_ends=True`` (the oracle) plans every candidate and scores it at its actual end state.
+    ``exact_ends=True`` (the oracle) scores every candidate at the end state its plan reaches.
     ``weight`` w scores V*_{s'}(s0) + w estimate(s') (the paper: 1; the restaurant follow-up
     ranks by cost + 5 V).
     """
@@ -334,13 +383,7 @@ class Anticipatory:
         planner = _backend(self.planner, env)
         plans = None
         if self.exact_ends:
-            plans = [(myopic.cost, myopic.actions, myopic.end_state)]
-            plans += _candidate_plans(planner, env, state, cands[1:])
-            if any(p[0] == BEYOND_NODE_LIMIT for p in plans):  # left out
-                keep = [i for i, p in enumerate(plans) if p[0] != BEYOND_NODE_LIMIT]
-                plans, cands = [plans[i] for i in keep], [cands[i] for i in keep]
-            costs = np.array([p[0] for p in plans], dtype=np.float64)
-            best, stats = self._choose(env, [p[2] for p in plans], costs)
+            plans, best, stats = self._oracle_choice(env, state, myopic, cands, planner)
         elif _prunes(planner, self.estimator):  # the same choice, fewer candidates planned
             estimates = self._estimate(env, cands)
             costs = _pruned_costs(planner, env, state, cands, myopic.cost, self.weight * estimates)
@@ -364,6 +407,25 @@ class Anticipatory:
                     f"{cost} of an alternate goal state disagree"
                 )
         return Decision(end, actions, cost, stats)
+
+    def _oracle_choice(
+        self, env: Env, state: State, myopic: Decision, cands: list[State], planner: Planner
+    ) -> tuple[list, int, dict[str, Any]]:
+        """The oracle's (plans, chosen index, stats): every candidate planned and scored at its
+        end state (one beyond the node limit never chosen), or the same choice by
+        :func:`_pruned_oracle` where the planners give bounds (``plans[i]`` None for a
+        candidate it never planned)."""
+        first = (myopic.cost, myopic.actions, myopic.end_state)
+        pruned = _pruned_oracle(planner, self.estimator, env, state, first, cands, self.weight)
+        if pruned is not None:
+            plans, costs, estimates = pruned
+            best, stats = self._pick(costs, estimates)
+            return plans, best, stats
+        plans = [first, *_candidate_plans(planner, env, state, cands[1:])]
+        costs = np.array([p[0] for p in plans], dtype=np.float64)
+        costs[costs == BEYOND_NODE_LIMIT] = np.inf  # left out: never chosen
+        best, stats = self._choose(env, [p[2] for p in plans], costs)
+        return plans, best, stats
 
     def _choose(
         self, env: Env, scored: Sequence[State], costs: np.ndarray

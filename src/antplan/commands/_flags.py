@@ -190,16 +190,19 @@ def check_scheduler(address: str | None) -> None:
     client.close()
 
 
-def add_candidates_option(p: argparse.ArgumentParser) -> None:
+def add_candidates_option(p: argparse.ArgumentParser, default: str | None = "alg1") -> None:
     """``--candidates GEN``: the A.P. policies' candidate generator (checked with the
-    configuration, one line naming the flag)."""
+    configuration, one line naming the flag); ``default`` None: the caller's own default."""
+    own = "default" if default == "alg1" else "the default in the blockworld"
+    more = "" if default == "alg1" else "; default: the scale's (restaurant: followup:1)"
     p.add_argument(
         "--candidates",
-        default="alg1",
+        default=default,
         metavar="GEN",
-        help="candidate generator of the A.P. policies: alg1 (the paper's Alg. 1, default), "
+        help=f"candidate generator of the A.P. policies: alg1 (the paper's Alg. 1, {own}), "
         "or the domain's own (blockworld: wide[:K] adds up to K relocations of blocks the "
-        "task does not name, clear[:K] only those out of regions the tasks target)",
+        "task does not name, clear[:K] only those out of regions the tasks target; "
+        f"restaurant: followup[:K], the follow-up's family-specific edits){more}",
     )
 
 

@@ -19,8 +19,8 @@ Scales (sizes in docs/results.md):
   paper  250+150 environments x 200 states, 10 epochs; 32 x 100 x 10        (the paper's sizes)
 
 Other domains size their scales themselves (restaurant, the follow-up's: 20+4 maps x 500
-states; 16 maps x 50 sequences x 40 tasks, the family mix, simulated annealing; sizes in
-docs/results-restaurant.md)."""
+states; 16 maps x 50 sequences x 40 tasks, the family mix, simulated annealing, the
+follow-up's candidates; sizes in docs/results-restaurant.md)."""
 
 EPILOG = """\
 examples:
@@ -30,7 +30,8 @@ examples:
   antplan reproduce --scale small --config world.json -o runs/small-world
   antplan reproduce --scale small --candidates wide:1 -o runs/small-wide
   antplan reproduce --domain restaurant --scale smoke -o runs/restaurant-smoke
-  antplan reproduce --domain restaurant --scale paper -o runs/restaurant-paper"""
+  antplan reproduce --domain restaurant --scale paper -o runs/restaurant-paper
+  antplan reproduce --domain restaurant --scale small --candidates alg1 -o runs/r-small-alg1"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -60,7 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="random",
         help="states the data sets label (datagen --state-source; default: random)",
     )
-    add_candidates_option(p)
+    add_candidates_option(p, default=None)
     add_domain_option(p)
     add_config_option(p)
     p.set_defaults(func=run)
@@ -101,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
 
     domain = domain_arg(args.domain)
     try:
-        candidates = candidate_generator(domain.name, args.candidates)
+        given = args.candidates
+        candidates = None if given is None else candidate_generator(domain.name, given)
     except GeneratorError as exc:
         raise AntplanError(f"--candidates {exc.text}: {exc.problem}") from None
     world = world_config(args, domain)  # the data sets, the model and the evaluation

@@ -74,6 +74,8 @@ class Scale:
     """Myopic sequences per environment of the decision-level quality."""
     decision_length: int = 10
     """Tasks per sequence of the decision-level quality."""
+    candidates: str = "alg1"
+    """The A.P. policies' candidate generator (``--candidates`` overrides it)."""
 
 
 _LEFT_OUT = {
@@ -82,6 +84,7 @@ _LEFT_OUT = {
     "decision_envs": 16,
     "decision_sequences": 5,
     "decision_length": 10,
+    "candidates": "alg1",
 }
 """Scale fields left out of ``scale.json`` at these values (older run folders stay the same)."""
 
@@ -204,7 +207,6 @@ def _evaluate_stage(
     parallel: dict,
     progress,
     world: Any = None,
-    candidates: str = "alg1",
 ) -> None:
     from antplan.experiments.datagen import resolve_backend
     from antplan.experiments.evaluate import ExperimentConfig, run_evaluation
@@ -222,7 +224,7 @@ def _evaluate_stage(
         backend=resolve_backend(None, domain),
         domain=domain,
         world=world.to_json() if world is not None else None,
-        candidates=candidates,
+        candidates=scale.candidates,
         task_mix=scale.task_mix,
         prep_method=scale.prep_method,
     )
@@ -241,14 +243,15 @@ def reproduce(
     scheduler_timeout: float | None = None,
     state_source: str = "random",
     world: Any = None,
-    candidates: str = "alg1",
+    candidates: str | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
 
     ``world`` is the domain's world configuration (None: its default) for the data sets, hence
     the model's training record, and the evaluation; recorded in ``scale.json`` when given.
 
-    ``candidates``: the A.P. policies' generator (in ``scale.json`` unless ``alg1``).
+    ``candidates``: the A.P. policies' generator (None: the scale's; in ``scale.json``
+    unless ``alg1``).
     ``state_source`` is where the labelled states come from (datagen's ``state_source``;
     recorded in ``scale.json`` unless it is the default ``random``).
 
@@ -265,7 +268,7 @@ def reproduce(
     extra = {} if domain == DEFAULT_DOMAIN else {"domain": domain}
     extra.update({} if state_source == "random" else {"state_source": state_source})
     extra.update({} if world is None else {"world": world.to_json()})
-    extra.update({"candidates": candidates} if candidates != "alg1" else {})
+    scale = scale if candidates is None else replace(scale, candidates=candidates)
     write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})
     timings: dict[str, float] = {}
 
@@ -278,7 +281,7 @@ def reproduce(
     timings["train"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _evaluate_stage(scale, out, model, seed, domain, parallel, progress, world, candidates)
+    _evaluate_stage(scale, out, model, seed, domain, parallel, progress, world)
     timings["evaluate"] = time.perf_counter() - t
 
     t = time.perf_counter()

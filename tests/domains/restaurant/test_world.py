@@ -506,8 +506,11 @@ def test_sample_states_depend_on_seed_and_index_only(env):
     for s in many:
         env.check_state(s)
         assert 0 <= s.robot < m.N_CONTAINERS and s.held == -1
-        assert not (s.water or s.coffee or s.sandwich or s.fruit)
+        assert not (s.water & ~m.JARS or s.coffee or s.sandwich or s.fruit)
     assert len({s.robot for s in many}) > 5 and len({s.where for s in many}) == 50
+    # each jar holds water in about half the states (P_JAR_WATER), independently
+    share = [sum(bool(s.water >> j & 1) for s in many) / len(many) for j in m.bits(m.JARS)]
+    assert all(0.3 < x < 0.7 for x in share) and len({s.water for s in many}) == 4
     with pytest.raises(AntplanError, match="states: expected 0 to"):
         env.sample_states(MAX_SAMPLE_STATES + 1)
 

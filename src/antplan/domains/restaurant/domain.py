@@ -51,6 +51,7 @@ class _Graph:
 _RESTAURANT_RUN = {
     "task_mix": "family",
     "prep_method": "anneal",
+    "candidates": "followup:1",  # the follow-up's; Alg. 1's leave nothing to gain (docs)
     "policies": ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep"),
 }
 REPRODUCE_SCALES = {
@@ -78,7 +79,8 @@ REPRODUCE_SCALES = {
 }  # fmt: skip
 """``antplan reproduce --domain restaurant`` sizes (overrides of
 ``antplan.experiments.reproduce.Scale``): the follow-up's 20 training maps x 500 states, its
-40-task sequences with the family mix and 5000 annealing steps at paper scale."""
+40-task sequences with the family mix, its candidates (``followup:1``) and 5000 annealing
+steps at paper scale."""
 PUBLISHED = {
     "label": "Follow-up",
     "source": "Talukder, Arnob, Stein, ICRA 2025, restaurant (no intervals; not optimal plans)",

@@ -29,6 +29,12 @@ STATE_SCHEMA, STATE_VERSION = "antplan.restaurant.state", 1
 _STATE_TAG = 0x7E57A
 """Mixed into the seed of :meth:`Env.sample_states` (keeps its stream apart from others)."""
 MAX_SAMPLE_STATES = 100_000
+P_JAR_WATER = 0.5
+"""Probability that each jar holds water in :meth:`Env.sample_states` (the states datagen
+labels): a jar of water parked near where it is needed (``refill`` 50 instead of ``fill``
+1000) is the saving the follow-up's service candidates offer, and an estimator trained
+without such states cannot value it (docs/results-restaurant.md measures both)."""
+_JAR_TAG = 0x7E57B
 """Most states :meth:`Env.sample_states` makes at once (each is a Python object)."""
 MAX_MOVE_COST = 10**9
 """Largest move cost an environment file may hold."""
@@ -339,12 +345,13 @@ class Env:
 
     def sample_states(self, n: int) -> list[State]:
         """``n`` states to label: every object at a uniformly random container, washables dirty
-        with ``p_dirty``, the tank filled with ``p_machine_water``, nothing filled, hand free,
-        the robot at a uniformly random container.
+        with ``p_dirty``, the tank filled with ``p_machine_water``, each jar holding water with
+        :data:`P_JAR_WATER` (no other object filled), hand free, the robot at a uniformly
+        random container.
 
         State ``i`` is row ``i`` of an ``(n, 20)`` uniform matrix drawn from a stream seeded
-        by ``seed`` alone (12 object columns, 6 washable, 1 tank, 1 robot), so it depends on
-        ``(seed, i)`` only, not on ``n``.
+        by ``seed`` alone (12 object columns, 6 washable, 1 tank, 1 robot) and of an ``(n, 2)``
+        one (the jars) from a second, so it depends on ``(seed, i)`` only, not on ``n``.
         """
         if not 0 <= n <= MAX_SAMPLE_STATES:
             raise AntplanError(
@@ -359,12 +366,12 @@ class Env:
         dirty = ((u[:, m.N_OBJECTS : m.N_OBJECTS + len(wash)] < cfg.p_dirty) * bits).sum(axis=1)
         machine = u[:, -2] < cfg.p_machine_water
         robot = np.minimum((u[:, -1] * k).astype(np.int64), k - 1)
-        return [
-            State(tuple(w), r, -1, d, 0, 0, bool(mw))
-            for w, r, d, mw in zip(
-                where.tolist(), robot.tolist(), dirty.tolist(), machine.tolist(), strict=True
-            )
-        ]
+        jars = np.array([1 << o for o in m.bits(m.JARS)], dtype=np.int64)
+        jar_rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), _JAR_TAG]))
+        water = ((jar_rng.random((n, len(jars))) < P_JAR_WATER) * jars).sum(axis=1)
+        rows = zip(where.tolist(), robot.tolist(), dirty.tolist(), water.tolist(),
+                   machine.tolist(), strict=True)  # fmt: skip
+        return [State(tuple(w), r, -1, d, wa, 0, bool(mw)) for w, r, d, wa, mw in rows]
 
     # -- Alg. 1 candidates and preparation waypoints ----------------------------------------
     def alternate_goal_states(

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -342,6 +343,23 @@ class NativePlanner:
                 )
             out[i] = prob.heuristic(row, compile_state_goal(env, target))
         np.maximum(out, 0, out=out)
+        return out
+
+    def end_bounds(self, env: Env, targets: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+        """Admissible lower bounds ``(len(targets), len(goals))`` int64 of each goal's optimal
+        cost from ``env.settle(end)``, for every ``end`` a plan to the target as an exact goal
+        (:meth:`plan_ends`) can reach: the goal pins everything but the robot's place, so the
+        bound is the least :meth:`lower_bounds` over the robot at every place. A target that
+        is not hand-free (the goal leaves the held object open) gets 0."""
+        targets = list(targets)
+        free = [t for t in targets if isinstance(t, State) and t.held == -1]
+        out = np.zeros((len(targets), len(goals)), dtype=np.int64)
+        if not free:
+            return out
+        placed = [replace(env.settle(t), robot=p) for t in free for p in range(m.N_PLACES)]
+        bounds = self.lower_bounds(env, placed, goals).reshape(len(free), m.N_PLACES, -1)
+        rows = [i for i, t in enumerate(targets) if isinstance(t, State) and t.held == -1]
+        out[rows] = bounds.min(axis=1)
         return out
 
     def plan_ends(
