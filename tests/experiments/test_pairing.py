@@ -2,6 +2,7 @@
 independent replay of it alone (its start state and tasks from the sequence's streams, its
 preparation from a fresh preparation stream), whichever policies run with it and in any order."""
 
+import re
 import zlib
 
 import numpy as np
@@ -139,6 +140,29 @@ def test_a_policy_that_misreports_its_plan_is_refused(env, what):
     start, tasks = ev.sequence_setup(CFG, env, 0)
     with pytest.raises(AntplanError, match=r"^environment 20000: policy liar reported cost"):
         ev.run_sequence(env, Lying(what), start, tasks, None)
+
+
+class Failing:
+    """A policy whose planner gives up on the third task."""
+
+    name, prepare = "failing", None
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, env, state, task):
+        self.calls += 1
+        if self.calls == 3:
+            raise AntplanError("native planner: search node limit (2000000) exceeded")
+        return make_planner("myopic", None, get_planner(CFG.backend))(env, state, task)
+
+
+def test_a_failing_decision_names_the_environment_policy_and_task(env):
+    start, tasks = ev.sequence_setup(CFG, env, 0)
+    want = (rf"^environment 20000: policy failing, task index 2 \({re.escape(str(tasks[2]))}\): "
+            r"native planner: search node limit \(2000000\) exceeded$")  # fmt: skip
+    with pytest.raises(AntplanError, match=want):
+        ev.run_sequence(env, Failing(), start, tasks, None)
 
 
 def test_decision_times_lie_within_the_wall_time(env):

@@ -254,20 +254,30 @@ def _pruned_costs(
     costs = np.concatenate(
         [[float(myopic_cost)], np.asarray(planner.target_bounds(env, state, cands[1:]), float)]
     )
-    key = costs + wv
+    _branch_and_bound(planner, env, state, cands, costs, costs + wv,
+                      lambda i, cost, end, best: float(cost + wv[i]))  # fmt: skip
+    return costs
+
+
+def _branch_and_bound(planner: Planner, env: Env, state: State, cands, costs, key, total) -> None:
+    """Plan the candidates in the order of their admissible ``key`` (``key[0]``: the myopic
+    plan's exact total) while the key is within the best total so far. ``total(i, cost, end,
+    best)`` takes a planned one and gives its exact total, or None where it is bounded above
+    ``best``; ``costs[i]`` becomes its plan's cost, infinite beyond the node limit (left out:
+    never chosen)."""
     best = float(key[0])
     for i in (np.argsort(key[1:], kind="stable") + 1).tolist():
         if key[i] > best + _slack(best):
             break  # sorted: every later candidate's total is above the best too
-        ((cost, _),) = planner.plan_ends(env, state, [cands[i]])
+        ((cost, end),) = planner.plan_ends(env, state, [cands[i]])
         if cost == BEYOND_NODE_LIMIT:
-            costs[i] = np.inf  # left out: never chosen
+            costs[i] = np.inf
             continue
         if cost < 0:
             raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
         costs[i] = cost
-        best = min(best, float(cost + wv[i]))
-    return costs
+        exact = total(i, int(cost), end, best)
+        best = best if exact is None else min(best, exact)
 
 
 def _pruned_oracle(
@@ -298,22 +308,16 @@ def _pruned_oracle(
     matrix = np.concatenate([exact0, vplanner.end_bounds(env, cands[1:], goals)]).astype(np.int64)
     key = costs + weight * expected_cost(env, matrix)
     plans: list = [first] + [None] * (len(cands) - 1)
-    best = float(key[0])
-    for i in (np.argsort(key[1:], kind="stable") + 1).tolist():
-        if key[i] > best + _slack(best):
-            break  # sorted: every later candidate's total is above the best too
-        ((cost, end),) = planner.plan_ends(env, state, [cands[i]])
-        if cost == BEYOND_NODE_LIMIT:
-            costs[i] = np.inf  # left out: never chosen
-            continue
-        if cost < 0:
-            raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
-        plans[i], costs[i] = (int(cost), None, end), cost
+
+    def total(i: int, cost: int, end: State, best: float) -> float | None:
+        plans[i] = (cost, None, end)
         matrix[i] = vplanner.lower_bounds(env, [env.settle(end)], goals)[0]
         if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
-            continue
+            return None  # bounded at its actual end: no exact V_AP needed
         matrix[i] = task_costs(env, [env.settle(end)], vplanner)[0]
-        best = min(best, float(cost + weight * expected_cost(env, matrix[i : i + 1])[0]))
+        return float(cost + weight * expected_cost(env, matrix[i : i + 1])[0])
+
+    _branch_and_bound(planner, env, state, cands, costs, key, total)
     return plans, costs, expected_cost(env, matrix)
 
 

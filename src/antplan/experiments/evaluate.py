@@ -364,9 +364,13 @@ def run_sequence(
         prep, prep_s = _prepare(env, policy, start, prep_rng, prep_cache)
         state = prep.state
     decisions, seconds = [], []
-    for task in tasks:
+    for index, task in enumerate(tasks):
         t0 = time.perf_counter()
-        d = policy(env, state, task)
+        try:
+            d = policy(env, state, task)
+        except AntplanError as exc:  # name the decision: which map, policy and task failed
+            where = f"environment {env.seed}: policy {policy.name}, task index {index} ({task})"
+            raise AntplanError(f"{where}: {exc}") from None
         seconds.append(time.perf_counter() - t0)
         trace = validate(env, state, d.actions, task.goal())
         if trace.cost != d.cost or trace.end != d.end_state:
