@@ -310,11 +310,11 @@ def _pruned_oracle(
     plans: list = [first] + [None] * (len(cands) - 1)
 
     def total(i: int, cost: int, end: State, best: float) -> float | None:
-        plans[i] = (cost, None, end)
-        matrix[i] = vplanner.lower_bounds(env, [env.settle(end)], goals)[0]
+        plans[i], settled = (cost, None, end), env.settle(end)
+        matrix[i] = vplanner.lower_bounds(env, [settled], goals)[0]
         if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
             return None  # bounded at its actual end: no exact V_AP needed
-        matrix[i] = task_costs(env, [env.settle(end)], vplanner)[0]
+        matrix[i] = task_costs(env, [settled], vplanner)[0]
         return float(cost + weight * expected_cost(env, matrix[i : i + 1])[0])
 
     _branch_and_bound(planner, env, state, cands, costs, key, total)

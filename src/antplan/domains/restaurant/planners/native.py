@@ -352,13 +352,12 @@ class NativePlanner:
         bound is the least :meth:`lower_bounds` over the robot at every place. A target that
         is not hand-free (the goal leaves the held object open) gets 0."""
         targets = list(targets)
-        free = [t for t in targets if isinstance(t, State) and t.held == -1]
-        out = np.zeros((len(targets), len(goals)), dtype=np.int64)
-        if not free:
-            return out
-        placed = [replace(env.settle(t), robot=p) for t in free for p in range(m.N_PLACES)]
-        bounds = self.lower_bounds(env, placed, goals).reshape(len(free), m.N_PLACES, -1)
         rows = [i for i, t in enumerate(targets) if isinstance(t, State) and t.held == -1]
+        out = np.zeros((len(targets), len(goals)), dtype=np.int64)
+        if not rows:
+            return out
+        placed = [replace(env.settle(targets[i]), robot=p) for i in rows for p in range(m.N_PLACES)]
+        bounds = self.lower_bounds(env, placed, goals).reshape(len(rows), m.N_PLACES, -1)
         out[rows] = bounds.min(axis=1)
         return out
 
