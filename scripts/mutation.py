@@ -4,6 +4,9 @@
     .venv/bin/python scripts/mutation.py              # every mutant of [tool.mutmut] only_mutate
     .venv/bin/python scripts/mutation.py --max-children 2 'antplan.anticipation.cost*'
     .venv/bin/python scripts/mutation.py --score-only # re-count an earlier (or stopped) run
+    .venv/bin/python scripts/mutation.py --max-children 2 --sample 400  # a seeded random sample
+    .venv/bin/python scripts/mutation.py --max-children 2 --sample 400 --again  # + its survivors
+    .venv/bin/python scripts/mutation.py --check NAME tests/x/test_y.py  # does a test kill NAME?
 
 The mutated files and the tests that judge them are configured in ``pyproject.toml``
 (``[tool.mutmut]``). mutmut copies ``src/antplan`` into ``mutants/`` and imports it from there;
@@ -17,9 +20,12 @@ file, and every surviving mutant by name (``mutmut show NAME`` prints its diff).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import importlib.util
 import json
+import math
 import os
+import subprocess
 import sys
 import time
 from collections import Counter
@@ -30,10 +36,20 @@ MUTANTS = ROOT / "mutants"
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
-def _native_library() -> Path | None:
-    """Where the editable install keeps the compiled extension (None: not built)."""
-    spec = importlib.util.find_spec("antplan._native")
-    return Path(spec.origin) if spec and spec.origin else None
+NATIVE_MODULES = ("antplan._native", "antplan._restaurant")
+"""The compiled planners (blockworld, restaurant): each is linked into the mutated copy, or
+its tests would quietly fall back to the slow reference planner and time out."""
+
+
+def _native_libraries() -> list[Path]:
+    """Where the install keeps the compiled extensions; exits if one is not built."""
+    found = []
+    for name in NATIVE_MODULES:
+        spec = importlib.util.find_spec(name)
+        if not (spec and spec.origin):
+            raise SystemExit(f"mutation: {name} is not built; run .venv/bin/pip install -e . first")
+        found.append(Path(spec.origin))
+    return found
 
 
 def _unhook_editable_install() -> None:
@@ -46,13 +62,12 @@ def _unhook_editable_install() -> None:
         del sys.modules[name]
 
 
-def _link_native(lib: Path | None) -> None:
-    if lib is None:
-        return
-    target = MUTANTS / "src" / "antplan" / lib.name
-    target.parent.mkdir(parents=True, exist_ok=True)
-    if not target.exists():
-        target.symlink_to(lib)
+def _link_native(libs: list[Path]) -> None:
+    for lib in libs:
+        target = MUTANTS / "src" / "antplan" / lib.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not target.exists():
+            target.symlink_to(lib)
 
 
 def _read_meta(meta: Path) -> dict:
@@ -65,15 +80,39 @@ def _read_meta(meta: Path) -> dict:
     raise SystemExit(f"{meta}: unreadable")
 
 
-def score(out: Path) -> dict:
-    """Count the verdicts mutmut stored in mutants/**/*.meta; write them to ``out``."""
+def _verdicts() -> dict[str, dict[str, int | None]]:
+    """Every mutant's exit code (None: not run yet), per mutated file of mutants/."""
+    return {
+        str(meta.relative_to(MUTANTS))[: -len(".meta")]: _read_meta(meta)
+        for meta in sorted(MUTANTS.rglob("*.py.meta"))
+    }
+
+
+def sample(names, n: int, seed: int) -> set[str]:
+    """The ``n`` mutants of ``names`` ranked first by sha256(seed:name): a simple random sample,
+    the same for the same seed whatever else is mutated, and nested (``n`` within ``n + k``)."""
+    rank = sorted(names, key=lambda k: hashlib.sha256(f"{seed}:{k}".encode()).hexdigest())
+    return set(rank[:n])
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson 95 % interval of a proportion ``k`` / ``n`` (a sampled score's precision)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p, d = k / n, 1 + z * z / n
+    mid, half = (p + z * z / (2 * n)) / d, z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (round(mid - half, 4), round(mid + half, 4))
+
+
+def score(out: Path, only: set[str] | None = None) -> dict:
+    """Count the verdicts mutmut stored in mutants/**/*.meta (``only``: of those mutants, a
+    sample); write them to ``out``."""
     from mutmut.stats import status_by_exit_code
 
     files, survivors, untested, totals = {}, [], [], Counter()
-    for meta in sorted(MUTANTS.rglob("*.py.meta")):
-        codes = _read_meta(meta)
+    for rel, codes in _verdicts().items():
+        codes = {k: c for k, c in codes.items() if only is None or k in only}
         counts = Counter(status_by_exit_code[c] for c in codes.values())
-        rel = str(meta.relative_to(MUTANTS))[: -len(".meta")]
         files[rel] = dict(counts)
         totals.update(counts)
         survivors += sorted(k for k, c in codes.items() if status_by_exit_code[c] == "survived")
@@ -82,10 +121,12 @@ def score(out: Path) -> dict:
     tested = killed + totals["survived"]
     doc = {
         "tool": "mutmut",
+        "sample": len(only) if only is not None else None,
         "killed": killed,
         "survived": totals["survived"],
         "tested": tested,
         "score": round(killed / tested, 4) if tested else None,
+        "score_95": wilson(killed, tested) if only is not None else None,
         "not_checked": totals["not checked"],
         "no_tests": totals["no tests"],
         "by_status": dict(totals),
@@ -96,11 +137,29 @@ def score(out: Path) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(doc, indent=1) + "\n")
     pct = f"{100 * doc['score']:.1f} %" if tested else "n/a"
+    if doc["score_95"] is not None and tested:
+        pct += " [{:.1f}, {:.1f}]".format(*(100 * x for x in doc["score_95"]))
     print(
         f"mutation score {killed}/{tested} = {pct} ({totals['survived']} survived, "
         f"{totals['not checked']} not checked, {totals['no tests']} without tests); {out}"
     )
     return doc
+
+
+def check(name: str, tests: list[str]) -> int:
+    """Run ``tests`` (paths of this repository's tests, any pytest arguments) against mutant
+    ``name`` of an earlier run's ``mutants/``, in a fresh process; 0 means the mutant survives
+    them. A test written after the run is judged without re-running mutmut."""
+    if not (MUTANTS / "src" / "antplan").is_dir():
+        raise SystemExit("mutation: no mutants/ yet; run scripts/mutation.py first")
+    code = (
+        f"import sys; sys.path.insert(0, {str(ROOT / 'scripts')!r}); import mutation;"
+        f" mutation._unhook_editable_install(); sys.path.insert(0, {str(MUTANTS / 'src')!r});"
+        " import pytest; sys.exit(pytest.main(sys.argv[1:]))"
+    )
+    env = {**os.environ, "MUTANT_UNDER_TEST": name}
+    args = [sys.executable, "-c", code, "-q", "-x", "-p", "no:randomly", *tests]
+    return subprocess.run(args, cwd=ROOT, env=env, check=False).returncode
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,15 +168,39 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-children", type=int, default=None, help="parallel mutants")
     ap.add_argument("--out", type=Path, default=MUTANTS / "score.json")
     ap.add_argument("--score-only", action="store_true", help="only count an earlier run")
+    ap.add_argument(
+        "--sample", type=int, metavar="N", help="only N mutants, a seeded random sample (nested)"
+    )
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed (default: 0)")
+    ap.add_argument("--again", action="store_true", help="with --sample: re-run its survivors")
+    ap.add_argument(
+        "--check", metavar="NAME", help="--check NAME PYTEST-ARGS...: do these tests kill NAME?"
+    )
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--check"] and len(argv) > 2:  # the rest is pytest's, unparsed
+        rc = check(argv[1], argv[2:])
+        print(f"{argv[1]}: {'survived' if rc == 0 else f'killed (pytest exit {rc})'}")
+        return 0 if rc else 1
     args = ap.parse_args(argv)
     os.chdir(ROOT)
     # one intra-op thread: fewer threads to inherit across forks, and the cores are shared
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    only = None
+    if args.sample is not None:
+        if args.mutants or not MUTANTS.is_dir():
+            raise SystemExit("mutation: --sample takes no patterns and needs a generated mutants/")
+        verdicts = {k: c for codes in _verdicts().values() for k, c in codes.items()}
+        only = sample(verdicts, args.sample, args.seed)
+        # what the sample still needs (a named mutant is always re-run); none left: count only.
+        # --again: its survivors too (exit 0; 33: no tests), judged by the tests written since
+        again = {0, 33} if args.again else set()
+        args.mutants = sorted(k for k in only if verdicts[k] is None or verdicts[k] in again)
+        args.score_only = args.score_only or not args.mutants
     if not args.score_only:
-        lib = _native_library()
+        libs = _native_libraries()
         _unhook_editable_install()
-        _link_native(lib)
+        _link_native(libs)
         from mutmut.__main__ import cli
 
         cmd = ["run", *args.mutants]
@@ -128,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         except (KeyboardInterrupt, SystemExit):
             pass
         os.chdir(ROOT)
-    score(args.out)
+    score(args.out, only)
     return 0
 
 

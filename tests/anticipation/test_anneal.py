@@ -168,3 +168,24 @@ def test_blockworld_relocate_and_anneal():
     trace = simulate(env, start, prep.actions)
     assert trace.end == prep.state and trace.cost == prep.cost
     assert energy(env, [prep.state])[0] <= energy(env, [start])[0]
+
+
+def test_no_iterations_walk_nothing(world):
+    """walk_cost sums the plans of the accepted moves: none accepted, nothing walked."""
+    prep = _run(world, 9, iterations=0, walk_cost=True)
+    assert prep.moves == 0 and prep.walk_cost == 0
+
+
+def test_a_planner_failing_on_a_leg_is_a_lowercase_one_line_error(world):
+    from antplan.anticipation.prepare import _plan_to
+    from antplan.core.types import PlanResult, Status
+
+    class Failing:
+        name, capabilities = "failing", get_planner().capabilities
+
+        def solve(self, env, state, goal):
+            return PlanResult(Status.UNSOLVABLE)
+
+    env, start, _ = world
+    with pytest.raises(AntplanError, match=r"no plan to a prepared state \(unsolvable\)$"):
+        _plan_to(env, Failing(), start, start)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.planners import BEYOND_NODE_LIMIT, Anticipatory, exact_estimator
+from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
 from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.state import State
@@ -140,3 +141,15 @@ def test_end_bounds_bound_every_end_state():
         assert (bounds <= exact).all() and (bounds > 0).any()
         checked += len(cands)
     assert checked > 20
+
+
+def test_an_unsolvable_candidate_in_a_batch_names_the_environment():
+    from types import SimpleNamespace
+
+    from antplan.anticipation.planners import _candidate_plans
+
+    batch = SimpleNamespace(plan_ends=lambda env, state, cands: [(-1, c) for c in cands])
+    with pytest.raises(
+        AntplanError, match="^environment 7: an alternate goal state is unsolvable$"
+    ):
+        _candidate_plans(batch, SimpleNamespace(seed=7), None, ["s1"])

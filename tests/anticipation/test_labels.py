@@ -137,3 +137,24 @@ def test_state_columns_come_from_the_env(tmp_path, env, monkeypatch):
     labels.write_shard(tmp_path / "y.parquet", env, states, costs)
     with pytest.raises(AntplanError, match=r"y.parquet: row 0: "):
         labels.read_shard(tmp_path / "y.parquet")
+
+
+def test_dataset_shards_lists_by_seed_and_checks_the_manifest_sha256(tmp_path, envs):
+    """Without a manifest the checksum records vouch for the shards; with one, its sha256
+    does (a stale one is caught unless ``verify=False``)."""
+    folder = tmp_path / "ds"
+    for s in (7, 2):
+        labels.write_shard(shard_path(folder, s), envs[s], *_fake(envs[s], 2, seed=s))
+    paths = [shard_path(folder, 2), shard_path(folder, 7)]
+    assert labels.dataset_shards(folder) == paths
+    manifest = {
+        "schema": labels.MANIFEST_SCHEMA,
+        "shards": [
+            {"seed": 7, "file": f"shards/{paths[1].name}", "sha256": "0" * 64},
+            {"seed": 2, "file": f"shards/{paths[0].name}"},
+        ],
+    }
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(labels.DamagedShard, match=f"{paths[1].name}: damaged"):
+        labels.dataset_shards(folder)
+    assert labels.dataset_shards(folder, verify=False) == paths

@@ -59,3 +59,10 @@ def test_an_unknown_name_lists_the_known_ones():
     with pytest.raises(AntplanError) as err:
         make_planner("bogus", est)
     assert str(err.value) == f"unknown planner 'bogus' (known: {', '.join(ALL_POLICIES)})"
+
+
+def test_oracle_prep_with_annealing_policies_hill_climbs_under_its_own_name():
+    from antplan.anticipation.planners import ORACLE_PREP_ROUNDS
+
+    policy = make_planner("oracle-prep", est, prep_method="anneal", prep_iterations=7)
+    assert policy.name == "oracle-prep" and policy.iterations == ORACLE_PREP_ROUNDS

@@ -449,3 +449,24 @@ def test_default_domain_is_left_out_of_the_shard_meta():
     cfg = dg.DatagenConfig(range(0, 2), 3, "fd")
     assert "domain" not in cfg.shard_meta() and cfg.domain == "blockworld"
     assert cfg.world.to_json() == dg.DatagenConfig(range(0, 2), 3, "fd", None).world.to_json()
+
+
+def test_git_revision_is_the_checkout_s_head():
+    import shutil
+
+    root = Path(dg.__file__).resolve().parent
+    if shutil.which("git") is None:
+        pytest.skip("no git")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("antplan does not run from a git checkout")
+    assert dg.git_revision() == head.stdout.strip()
+
+
+def test_summary_line_gives_the_plan_rate():
+    manifest = {"environments": 4, "plans": 12000}
+    worker = {"generate_s": 1.0, "plan_s": 2.0, "write_s": 0.5}
+    line = str(dg.DatagenSummary(Path("out"), 2, 3000, 4.0, worker, manifest))
+    assert line.startswith("2 environments, 3,000 plans in 4.0 s (750 plans/s; ")
+    assert line.endswith("data set of 4 environments, 12,000 labels in out")
+    assert "(0 plans/s; " in str(dg.DatagenSummary(Path("out"), 0, 0, 0.0, worker, manifest))

@@ -60,3 +60,39 @@ def test_without_a_manifest_a_damaged_shard_is_made_again_and_the_scan_goes_on(
         for s in CFG.seeds
     }
     assert _listed(folder) == actual == _listed(made)
+
+
+def test_pending_seeds_are_the_missing_ones_and_another_config_needs_force(made, tmp_path):
+    from antplan.domains import get_domain
+    from antplan.experiments.execution import FolderConflict
+
+    folder = shutil.copytree(made, tmp_path / "d")
+    shard_path(folder, 1).unlink()  # never made: the only seed to do
+    assert dg.pending_seeds(folder, CFG) == [1] == dg.scan_shards(folder, CFG)[0]
+    world = get_domain("blockworld").config_from_json({"colour_match": 1.0})
+    other = dg.DatagenConfig(CFG.seeds, 3, FAST, world)
+    with pytest.raises(FolderConflict, match="colour_match"):
+        dg.pending_seeds(folder, other)  # not forced by default
+    assert (folder / labels.MANIFEST).exists()
+    assert dg.pending_seeds(folder, other, force=True) == list(CFG.seeds)  # all made again
+    assert not (folder / labels.MANIFEST).exists()
+
+
+def test_an_unreadable_manifest_is_ignored_with_a_warning_naming_it(made, tmp_path, caplog):
+    folder = shutil.copytree(made, tmp_path / "d")
+    (folder / labels.MANIFEST).write_text("{")
+    with caplog.at_level(logging.WARNING, logger="antplan.experiments.datagen"):
+        assert dg.scan_shards(folder, CFG)[0] == []  # the shards' own records vouch for them
+    (line,) = [r.getMessage() for r in caplog.records]
+    assert line.startswith(str(folder / labels.MANIFEST)) and "; ignoring it (" in line
+
+
+def test_a_finished_rerun_logs_the_run_and_that_nothing_is_left(made, tmp_path, caplog):
+    folder = shutil.copytree(made, tmp_path / "d")
+    with caplog.at_level(logging.INFO, logger="antplan.experiments.datagen"):
+        dg.run_datagen(CFG, folder, workers=1)
+    n = len(CFG.seeds)
+    head = f"{n} environments x {CFG.states} {CFG.state_source} states, planner {CFG.backend}; "
+    assert f"{head}{n} shards already done, nothing to make" in [
+        r.getMessage() for r in caplog.records
+    ]

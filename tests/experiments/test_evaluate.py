@@ -1,5 +1,7 @@
 """The evaluation harness: paired sequences, rows, resumability, foreign configs, the report."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -106,6 +108,9 @@ def test_report_from_results(results, tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     planners = [e["planner"] for e in summary["table"]]
     assert planners == ["myopic", "oracle-ap", "oracle-prep"]
+    # the example figure's choice, in words, is in the summary and its summary.json
+    assert isinstance(summary["example"], str) and summary["example"]
+    assert json.loads((tmp_path / "summary.json").read_text())["example"] == summary["example"]
 
 
 def test_cli_errors_are_one_line(tmp_path, capsys):
@@ -301,3 +306,173 @@ def test_a_family_mix_in_a_domain_without_one_is_refused_before_any_work(tmp_pat
     args = ["evaluate", "--task-mix", "family", "--policies", "myopic"]
     assert main([*args, "--envs", "20000:20001", "--sequences", "1", "-o", str(out)]) == 2
     assert not out.exists()
+
+
+# -- the checks before any work: results folder, model weights, model world ------------------
+def test_a_results_folder_of_another_config_names_the_differing_fields(tmp_path):
+    base = dict(envs=(20000, 20001), policies=("myopic",))
+    ev.prepare_results_folder(tmp_path, ev.ExperimentConfig(**base, model="a.pt"))
+    ev._check_config(tmp_path, ev.ExperimentConfig(**base, model="b.pt"))  # model path: the same
+    other = ev.ExperimentConfig(**base, model="b.pt", sequences=3, length=4)
+    with pytest.raises(ev.FolderConflict) as exc:
+        ev._check_config(tmp_path, other)
+    message = str(exc.value)
+    # the changed fields, in config order, and not the model path (not part of the rows)
+    assert f"{tmp_path / ev.CONFIG}: made by another configuration" in message
+    assert "(differs in sequences, length);" in message and "model" not in message
+    assert message.endswith("; use another output folder, or force=True to start over")
+
+
+def test_a_field_left_out_at_its_default_is_named_when_the_other_sets_it(tmp_path):
+    base = dict(envs=(20000, 20001), policies=("myopic",), model="a.pt")
+    ev.prepare_results_folder(tmp_path, ev.ExperimentConfig(**base))  # ap_weight left out: 1
+    for field, value in (("ap_weight", 2.0), ("horizon", 2)):
+        with pytest.raises(ev.FolderConflict, match=rf"\(differs in {field}\);"):
+            ev._check_config(tmp_path, ev.ExperimentConfig(**base, **{field: value}))
+
+
+def _loaded(monkeypatch, path, nan=(), target_scale=1.0):
+    """``path`` as if loaded (in load_estimator's cache): a small model with the parameters
+    ``nan`` set to NaN, and ``target_scale``. A checkpoint file cannot hold these (load_checkpoint
+    refuses it as damaged): check_model is the guard for an estimator that got past it."""
+    from types import SimpleNamespace
+
+    import torch
+
+    from antplan.domains import get_domain
+    from antplan.learning.model import AntModel, ModelConfig
+
+    model = AntModel(ModelConfig(in_features=get_domain("blockworld").graph.n_features, hidden=4))
+    with torch.no_grad():
+        for n, w in model.named_parameters():
+            if n in nan:
+                w.fill_(float("nan"))
+    monkeypatch.setitem(
+        ev._ESTIMATORS, path, SimpleNamespace(model=model, target_scale=target_scale)
+    )
+    return [n for n, _ in model.named_parameters() if n in nan]
+
+
+def test_a_model_with_non_finite_weights_is_refused_naming_the_first(monkeypatch):
+    _loaded(monkeypatch, "ok.pt")
+    ev.check_model("ok.pt")  # finite: accepted
+    bad = _loaded(monkeypatch, "nan.pt", nan={"head.bias", "convs.0.lin_l.weight"})
+    with pytest.raises(AntplanError) as exc:
+        ev.check_model("nan.pt")
+    message = str(exc.value)
+    assert (
+        message == f"nan.pt: model weights '{bad[0]}' are not finite (NaN or infinite); retrain it"
+    )
+    assert len(bad) == 2 and bad[1] not in message
+
+
+@pytest.mark.parametrize("scale", [float("nan"), float("inf")])
+def test_a_model_with_a_non_finite_target_scale_is_refused(monkeypatch, scale):
+    _loaded(monkeypatch, "scale.pt", target_scale=scale)
+    with pytest.raises(AntplanError) as exc:
+        ev.check_model("scale.pt")
+    assert str(exc.value).startswith("scale.pt: model target_scale are not finite")
+
+
+def test_check_model_world_refuses_by_default_and_names_the_force(tmp_path):
+    from antplan.domains.blockworld import WorldConfig
+
+    model = _checkpoint(tmp_path / "m.pt", WorldConfig().to_json())
+    with pytest.raises(ev.WorldMismatch) as exc:
+        ev.check_model_world(_ap_config(model, WorldConfig(colour_match=1.0).to_json()))
+    assert str(exc.value).endswith(
+        "; use the model's world config, or force_world=True to evaluate anyway"
+    )
+
+
+def test_check_model_world_refuses_another_domain_or_a_bad_recorded_world(tmp_path):
+    import dataclasses
+
+    cfg = _ap_config(_checkpoint(tmp_path / "m.pt", {"colour_match": "x"}), None)
+    with pytest.raises(AntplanError) as exc:
+        ev.check_model_world(dataclasses.replace(cfg, domain="restaurant"))
+    assert str(exc.value) == f"{cfg.model}: trained on domain blockworld, evaluating restaurant"
+    with pytest.raises(AntplanError) as exc:
+        ev.check_model_world(cfg)
+    message = str(exc.value)
+    assert message.startswith(f"{cfg.model}: checkpoint field 'world': ")
+    assert "colour_match" in message and "'x'" in message
+
+
+def test_check_model_world_warns_naming_a_model_without_a_world(tmp_path, caplog):
+    import logging
+
+    model = _checkpoint(tmp_path / "old.pt", None)
+    with caplog.at_level(logging.WARNING, logger="antplan.experiments.evaluate"):
+        ev.check_model_world(_ap_config(model, {"colour_match": 1.0}))
+    (record,) = caplog.records
+    text = record.getMessage()
+    assert text.startswith(f"{model} records no world config (made before antplan recorded it); ")
+    assert text.endswith("; not checked against the evaluation's")
+
+
+def test_config_errors_name_the_field_and_its_value():
+    from antplan.experiments.execution import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        ev.ExperimentConfig(envs=(1, 2), policies=("myopic", "bogus"))
+    assert exc.value.field == "policies" and exc.value.value == "myopic,bogus"
+    assert str(exc.value).startswith("policies myopic,bogus: expected distinct names from myopic, ")
+    ev.ExperimentConfig(envs=(1, 2), policies=("myopic",), prep_iterations=0)  # the boundary
+    with pytest.raises(ConfigError) as exc:
+        ev.ExperimentConfig(envs=(1, 2), policies=("myopic",), prep_iterations=-1)
+    assert (exc.value.field, exc.value.value) == ("prep_iterations", -1)
+    assert str(exc.value).endswith(" -1: expected a non-negative number")
+
+
+def test_hand_edited_config_fields_are_named():
+    with pytest.raises(AntplanError, match=r"has unknown fields \['bogus'\]$"):
+        ev.ExperimentConfig.from_json({"envs": [1, 2], "bogus": 1})
+    with pytest.raises(AntplanError, match=r"^field 'config.envs': expected \[START, STOP\]"):
+        ev.ExperimentConfig.from_json({"envs": [1, 2, 3]})
+
+
+@requires_native
+def test_rerun_logs_what_is_done_and_the_rows_are_typed(results, caplog):
+    import logging
+
+    import pyarrow.parquet as pq
+
+    cfg, folder = results
+    with caplog.at_level(logging.INFO, logger="antplan.experiments.evaluate"):
+        run_evaluation(cfg, folder, workers=1)
+    n = len(cfg.seeds)
+    head = f"{n} environments x {cfg.sequences} sequences x {cfg.length} tasks, planners "
+    line = next(r.getMessage() for r in caplog.records if r.getMessage().startswith(head))
+    assert line == f"{head}{','.join(cfg.policies)}; {n} done, 0 to run on 1 local worker"
+    rows = ev.load_rows(folder)
+    assert (
+        rows["deviated"].dtype == bool and not rows["deviated"][rows["planner"] == "myopic"].any()
+    )
+    meta = pq.ParquetFile(shard_path(folder, 20000)).metadata
+    assert meta.row_group(0).column(0).compression == "ZSTD"
+
+
+@requires_native
+def test_forced_rerun_redoes_every_shard_of_another_config(results, tmp_path):
+    import shutil
+
+    cfg, folder = results
+    copy = shutil.copytree(folder, tmp_path / "r")
+    other = ev.ExperimentConfig.from_json({**cfg.to_json(), "sequences": 3})
+    assert ev.prepare_results_folder(copy, other, force=True) == list(other.seeds)
+    # config.json is now the other configuration's, the shards still the old one's
+    first = shard_path(copy, other.seeds[0])
+    with pytest.raises(AntplanError) as exc:
+        ev.result_shards(copy)
+    assert str(exc.value) == f"{first}: made by another configuration than {copy / ev.CONFIG}"
+
+
+def test_policies_use_the_configured_backend_and_load_no_unneeded_model():
+    from antplan.planning import get_planner
+
+    cfg = ev.ExperimentConfig(
+        envs=(1, 2), policies=("myopic",), model="no-such-model.pt", backend="python"
+    )
+    policies = ev.build_policies(cfg, cfg.policies)  # myopic needs no model: not loaded
+    assert type(policies["myopic"].planner) is type(get_planner("python"))

@@ -228,3 +228,29 @@ def test_summary_is_deterministic():
     )
     a, b = json_finite(summarise(rows)), json_finite(summarise(rows))
     assert json.dumps(a) == json.dumps(b)
+
+
+def test_cost_by_index_lines_are_the_means_and_bands_the_environment_level_interval():
+    """What Fig. 5 draws, read back from the axes: per planner a line at the mean cost per task
+    index, labelled, and a band of its colour at mean +- 1.96 sd(environment means) / sqrt(n)."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.figure import Figure
+
+    from antplan.experiments.report import LABELS, _draw_lines
+
+    rng = np.random.default_rng(5)
+    costs = {p: {(e, s): rng.integers(10, 90, 4).astype(float) for e in range(3) for s in range(2)}
+             for p in ("myopic", "ap")}  # fmt: skip
+    ax = Figure().subplots()
+    _draw_lines(ax, costs, ["myopic", "ap"], "t")
+    for p, line, band in zip(costs, ax.get_lines(), ax.collections, strict=True):
+        m = np.array(list(costs[p].values()))
+        by_env = np.array([m[2 * e : 2 * e + 2].mean(axis=0) for e in range(3)])
+        half = 1.96 * by_env.std(axis=0, ddof=1) / np.sqrt(3)
+        np.testing.assert_allclose(line.get_ydata(), m.mean(axis=0))
+        assert line.get_label() == LABELS[p]
+        ys = band.get_paths()[0].vertices[:, 1]
+        np.testing.assert_allclose(
+            [ys.min(), ys.max()], [(m.mean(0) - half).min(), (m.mean(0) + half).max()]
+        )
+        assert tuple(band.get_facecolor()[0][:3]) == to_rgba(line.get_color())[:3]

@@ -45,3 +45,14 @@ def test_no_model_or_no_decisions_gives_no_line(tmp_path, monkeypatch):
     assert report.estimator_quality(tmp_path) is None  # no quality file
     (tmp_path / "m.quality.json").write_text(json.dumps({"best_epoch": 3}))
     assert report.estimator_quality(tmp_path) is None  # an older file without decisions
+
+
+def test_figures_a_quality_file_leaves_out_read_n_a():
+    """decisions writes None for a ratio without myopic regret and for a Spearman without
+    ranks: those read n/a, the others stay as they are."""
+    q = {**QUALITY["decisions"], "best_epoch": 2, "regret_ratio": None}
+    q["spearman_within_decision_v_ap"] = q["spearman_within_env"] = None
+    line = report.estimator_sentence(q)
+    assert "(ratio n/a), within-decision Spearman n/a of V_AP, " in line
+    assert line.endswith("within-environment Spearman n/a; weights of epoch 2.")
+    assert f"mean regret {q['regret']:.1f} against {q['myopic_regret']:.1f} for " in line

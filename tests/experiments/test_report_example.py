@@ -142,3 +142,33 @@ def test_state_before_the_first_task_is_the_start_or_the_prepared_state():
     assert state_before(FakeEnv(), run, 1) == "e0'"
     run.preparation = SimpleNamespace(state="p")
     assert state_before(FakeEnv(), run, 0) == "p"
+
+
+def test_the_saving_is_on_the_task_after_the_deviation():
+    """The saving compared is task i + 1's: (1, 0) saves 400 there, (1, 1) only 100 (though
+    myopic's task i - 1 was dearer there)."""
+    seqs = {
+        "myopic": {(1, 0): [100, 100, 600], (1, 1): [900, 100, 300]},
+        "ap": {(1, 0): [100, (100, True), 200], (1, 1): [900, (100, True), 200]},
+    }
+    assert pick_decision(_rows(seqs), "ap") == (1, 0, 1)
+
+
+def test_paying_more_on_task_1_comes_before_a_larger_gain():
+    """The side effect avoided (ap dearer on task 1, 50 gained over tasks 1-2) is preferred
+    to a sequence gaining more (110) without it."""
+    seqs = {
+        "myopic": {(1, 0): [100, 300], (1, 1): [100, 300]},
+        "ap": {(1, 0): [150, 200], (1, 1): [90, 200]},
+    }
+    assert pick_example(_rows(seqs), "ap") == (1, 0)
+
+
+def test_the_last_panel_names_both_tasks_and_their_total():
+    from antplan.experiments.report import LABELS, _run_panels
+
+    run = _replay_runs()["myopic"]
+    panels = _run_panels(FakeEnv(), run, "myopic", 3)
+    total = run.decisions[3].cost + run.decisions[4].cost
+    assert panels[-1].title == f"{LABELS['myopic']}: after tasks 4-5, total {total}"
+    assert panels[-1].state == "m4'" and panels[-1].actions == ()

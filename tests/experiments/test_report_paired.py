@@ -6,7 +6,16 @@ interval."""
 import numpy as np
 import pytest
 
-from antplan.experiments.report import BOOT_CHUNK, BOOT_SEED, N_BOOT, summarise, two_stage_draws
+from antplan.experiments.report import (
+    BOOT_CHUNK,
+    BOOT_SEED,
+    N_BOOT,
+    json_finite,
+    oracle_sentence,
+    summarise,
+    table_markdown,
+    two_stage_draws,
+)
 
 from .test_report import _by, _rows
 
@@ -124,3 +133,52 @@ def test_oracle_fraction_record_by_hand(case):
     seq = slow_replicates(costs, prep, sequence_level=True)
     m, a, o = (seq[(p, "cost")] for p in ("myopic", "ap", "oracle-ap"))
     assert (frac["seq_lo"], frac["seq_hi"]) == pytest.approx(interval((m - a) / (m - o)))
+
+
+# -- the oracle fraction's sentence under Table I --------------------------------------------
+def _pct(x):
+    return f"{100 * x:.0f}"
+
+
+@pytest.mark.parametrize("seed", [5, 7])
+def test_the_oracle_sentence_shows_the_figures_of_its_record(seed):
+    """Every figure of the sentence is the record's, as a whole percentage or a cost to 0.1."""
+    summary = summarise(_rows(*varied(seed)))
+    frac = summary["oracle_fraction"]
+    line = oracle_sentence(frac)
+    assert f"(on the {frac['environments']} environments, {frac['sequences']} sequences " in line
+    shown = f"{_pct(frac['fraction'])} % (95 % CI [{_pct(frac['lo'])}, {_pct(frac['hi'])}] %);"
+    assert f"where the oracle ran): {shown} avg cost per task there: " in line
+    costs = [frac[k] for k in ("myopic", "ap", "oracle_ap")]
+    assert line.endswith("myopic {:.1f}, ap {:.1f}, oracle-ap {:.1f}.".format(*costs))
+    assert "\n" not in line and f"\n\n{line}\n" in table_markdown(summary)
+
+
+def test_an_undefined_oracle_fraction_reads_n_a_without_an_interval():
+    """No improvement for the oracle (0 / 0) in one environment (no interval): as summary.json
+    stores it (NaN as null), the sentence says n/a and shows no interval."""
+    same = {(0, s): [100 + 10 * s, 200] for s in range(3)}
+    summary = summarise(_rows({"myopic": same, "ap": same, "oracle-ap": same}))
+    frac = json_finite(summary["oracle_fraction"])
+    assert frac["fraction"] is None and frac["lo"] is None and frac["hi"] is None
+    line = oracle_sentence(frac)
+    assert (
+        f"where the oracle ran): n/a; avg cost per task there: myopic {frac['myopic']:.1f}, "
+        in line
+    )
+    assert "CI" not in line
+    # before summary.json is written the fraction is NaN: table.md says n/a too
+    assert oracle_sentence(summary["oracle_fraction"]) == line
+    assert "(on the 1 environment, 3 sequences where" in line
+
+
+def test_table_rows_have_the_header_s_columns_and_show_deviations_and_time(case):
+    summary = case[0]
+    lines = table_markdown(summary).splitlines()
+    columns = lines[0].count("|") - 1
+    assert lines[1] == "|---|" + "---:|" * (columns - 1)  # the approach left, figures right
+    for e in summary["table"]:
+        (row,) = [line for line in lines if line.startswith(f"| {e['label']} |")]
+        assert row.count("|") - 1 == columns
+        deviated, ms = 100 * (e["deviated_fraction"] or 0), 1e3 * e["seconds_per_task"]
+        assert row.endswith(f"| {deviated:.1f} % | {ms:.1f} ms |"), row

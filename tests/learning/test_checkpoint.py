@@ -93,3 +93,52 @@ def test_a_damaged_world_field_is_a_one_line_error(tmp_path):
     torch.save({**data, "world": [1, 2]}, path)
     with pytest.raises(AntplanError, match="damaged checkpoint.*field 'world'"):
         load_checkpoint(path)
+
+
+def test_shards_that_disagree_with_the_manifest_s_world_are_refused(tmp_path):
+    from antplan.experiments.datagen import DatagenConfig, write_manifest
+
+    folder = labelled(tmp_path / "d", [0, 1], 5)  # the shards: the default world
+    other = WorldConfig(colour_match=1.0)
+    write_manifest(folder, DatagenConfig(range(2), 5, "python", other), "train")
+    with pytest.raises(AntplanError, match=r"env-0*0\.parquet: .*world config.*'colour_match'"):
+        dataset_world(folder)
+
+
+def _fields(**changes):
+    """A sound checkpoint's contents (as _check_fields reads them) with ``changes``."""
+    shape = {"in_features": 1, "hidden": 4, "layers": 64}
+    data = {"model": shape, "target_scale": 1.0, "graph": {"robot": False}, "state_dict": {}}
+    return {**data, **changes}
+
+
+def test_checkpoint_fields_are_checked_naming_the_field():
+    from antplan.learning.checkpoint import _check_fields
+
+    _check_fields(_fields())  # in range: the most layers, the fewest features
+    limits = "in_features, hidden, layers (and optionally arch, pool, widths, edge_dim)"
+    bad = {
+        "model": (
+            {"in_features": 1, "hidden": 4},
+            f"field 'model': expected an object with {limits}",
+        ),
+        "layers": (
+            {"in_features": 1, "hidden": 4, "layers": 65},
+            "field 'model.layers': expected an integer in [1, 64]",
+        ),
+        "widths": (
+            {"in_features": 1, "hidden": 4, "layers": 2, "widths": [0]},
+            "field 'model.widths': expected a list of integers in [1, 4096]",
+        ),
+    }
+    for shape, message in bad.values():
+        with pytest.raises(AntplanError) as exc:
+            _check_fields(_fields(model=shape))
+        assert str(exc.value) == message
+    for changes, message in [
+        ({"target_scale": "1"}, "field 'target_scale': expected a number"),
+        ({"state_dict": [1]}, "field 'state_dict': expected a dict of tensors"),
+    ]:
+        with pytest.raises(AntplanError) as exc:
+            _check_fields(_fields(**changes))
+        assert str(exc.value) == message

@@ -151,6 +151,7 @@ def test_library_messages_go_to_log_or_logging(tiny_data, tmp_path, capsys, capl
     assert capsys.readouterr().out == ""  # nothing printed by the library
     messages = [r.getMessage() for r in caplog.records if r.name == "antplan.learning.train"]
     assert messages[0].startswith("train: 180 graphs") and messages[-1].startswith("quality: ")
+    assert any(m.startswith("mean predictor (") and " train MAE " in m for m in messages)
     assert seen == [("epoch 1/2", 23), ("epoch 2/2", 23)]  # 180 graphs in batches of 8
 
 
@@ -193,3 +194,19 @@ def test_without_validation_the_last_epoch_is_kept(tiny_data, tmp_path):
     assert "decisions" not in report and "val" not in report
     with pytest.raises(AntplanError, match="decision_envs"):
         TrainConfig(train="x", output="y", decision_envs=-1)
+
+
+def test_train_seconds_cover_the_epochs(trained):
+    """The run's time includes every epoch's training pass (the curve's seconds)."""
+    cfg, report = trained
+    rows = list(csv.DictReader(open(cfg.sidecar(".curve.csv"))))
+    assert len(rows) == cfg.epochs
+    assert report["train_seconds"] >= 0.999 * sum(float(r["seconds"]) for r in rows) > 0
+
+
+@pytest.mark.parametrize("name", ["epochs", "batch_size", "hidden", "threads"])
+def test_train_config_sizes_name_the_field_and_the_value(name):
+    TrainConfig(train="t", output="m.pt", **{name: 1})  # the boundary
+    with pytest.raises(AntplanError) as exc:
+        TrainConfig(train="t", output="m.pt", **{name: 0})
+    assert str(exc.value) == f"train config: {name} must be at least 1, got 0"

@@ -85,7 +85,7 @@ def horizon_cost(
     flat = [s for row in reached for s in row]
     distinct = list(dict.fromkeys(flat))
     where = {s: j for j, s in enumerate(distinct)}
-    idx = np.array([where[s] for s in flat]).reshape(len(states), samples)
+    idx = np.array([where[s] for s in flat], dtype=np.intp).reshape(len(states), samples)
     if mc:  # the last task sampled too: its cost from one cost matrix over the reached states
         last = task_costs(env, distinct, planner)[idx, draws[:, -1][None, :]]
     else:

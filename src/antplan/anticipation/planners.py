@@ -232,15 +232,19 @@ def _exact_rows(env: Env, states, costs, matrix: np.ndarray, rows: list, planner
     return float(np.min(costs[rows] + expected_cost(env, exact)))
 
 
-def _prunes(planner: Planner, estimator: ValueEstimator) -> bool:
-    """Whether the learned A.P. plans only the candidates that can decide its choice
-    (:func:`_pruned_costs`: a planner with ``target_bounds`` and ``plan_ends``, an estimator
-    that does not plan itself)."""
+def _bounds(planner: Planner) -> bool:
+    """Whether ``planner`` can take part in a branch and bound: admissible ``target_bounds``
+    and ``plan_ends`` (:func:`_branch_and_bound`)."""
     return (
         getattr(planner, "target_bounds", None) is not None
         and getattr(planner, "plan_ends", None) is not None
-        and getattr(estimator, "vap_backend", None) is None
     )
+
+
+def _prunes(planner: Planner, estimator: ValueEstimator) -> bool:
+    """Whether the learned A.P. plans only the candidates that can decide its choice
+    (:func:`_pruned_costs`: a planner with bounds, an estimator that does not plan itself)."""
+    return _bounds(planner) and getattr(estimator, "vap_backend", None) is None
 
 
 def _pruned_costs(
@@ -295,10 +299,10 @@ def _pruned_oracle(
     others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
     the node limit gets an infinite cost. None (plan them all) without those methods."""
     marked = getattr(estimator, "vap_backend", None)
-    if marked is None or len(cands) < 3 or getattr(planner, "target_bounds", None) is None:
+    if marked is None or len(cands) < 3 or not _bounds(planner):
         return None
     vplanner = _backend(marked[0], env)
-    if getattr(vplanner, "end_bounds", None) is None or not hasattr(planner, "plan_ends"):
+    if getattr(vplanner, "end_bounds", None) is None:
         return None
     from antplan.anticipation.cost import expected_cost, task_costs
 

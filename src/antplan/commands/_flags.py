@@ -190,19 +190,31 @@ def check_scheduler(address: str | None) -> None:
     client.close()
 
 
-def add_candidates_option(p: argparse.ArgumentParser, default: str | None = "alg1") -> None:
+def _generator_names() -> str:
+    """Every registered domain's own generators, from its ``candidate_generators``."""
+    from antplan.core.candidates import ALG1
+    from antplan.domains import domain_names, get_domain
+
+    return "; ".join(
+        f"{name}: "
+        + ", ".join(f"{g}[:K]" for g in get_domain(name).candidate_generators if g != ALG1)
+        for name in domain_names()
+    )
+
+
+def add_candidates_option(
+    p: argparse.ArgumentParser, default: str | None = "alg1", default_help: str = "alg1"
+) -> None:
     """``--candidates GEN``: the A.P. policies' candidate generator (checked with the
-    configuration, one line naming the flag); ``default`` None: the caller's own default."""
-    own = "default" if default == "alg1" else "the default in the blockworld"
-    more = "" if default == "alg1" else "; default: the scale's (restaurant: followup:1)"
+    configuration, one line naming the flag); ``default`` None: the caller's own default,
+    which ``default_help`` describes."""
     p.add_argument(
         "--candidates",
         default=default,
         metavar="GEN",
-        help=f"candidate generator of the A.P. policies: alg1 (the paper's Alg. 1, {own}), "
-        "or the domain's own (blockworld: wide[:K] adds up to K relocations of blocks the "
-        "task does not name, clear[:K] only those out of regions the tasks target; "
-        f"restaurant: followup[:K], the follow-up's family-specific edits){more}",
+        help="candidate generator of the A.P. policies: alg1 (the paper's Alg. 1) or a "
+        f"domain's own ({_generator_names()}; K objects relocated or edits combined, "
+        f"docs/beyond-alg1.md); default: {default_help}",
     )
 
 

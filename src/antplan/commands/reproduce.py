@@ -61,10 +61,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="random",
         help="states the data sets label (datagen --state-source; default: random)",
     )
-    add_candidates_option(p, default=None)
+    add_candidates_option(p, default=None, default_help=_scale_candidates())
     add_domain_option(p)
     add_config_option(p)
     p.set_defaults(func=run)
+
+
+def _scale_candidates() -> str:
+    """The scales' generators, per domain (``Domain.reproduce_scales``; alg1 where not set)."""
+    from antplan.domains import domain_names, get_domain
+
+    parts = []
+    for name in domain_names():
+        scales = getattr(get_domain(name), "reproduce_scales", None) or {}
+        gens = sorted({str(own.get("candidates", "alg1")) for own in scales.values()} or {"alg1"})
+        parts.append(f"{name} {'/'.join(gens)}")
+    return f"the scale's ({', '.join(parts)})"
 
 
 FILES = ("scale.json", "timings.json", "model.pt", "model.config.json", "model.curve.csv",

@@ -527,8 +527,8 @@ def _check_config(folder: Path, cfg: ExperimentConfig) -> None:
     """Raise :class:`FolderConflict` if ``folder`` was made with another configuration."""
     old = load_config(folder)
     if old.fingerprint() != cfg.fingerprint():
-        new = cfg.to_json()
-        diff = [k for k, v in old.to_json().items() if k != "model" and new.get(k) != v]
+        was, new = old.to_json(), cfg.to_json()  # a field at its default is left out of either
+        diff = [k for k in dict.fromkeys([*was, *new]) if k != "model" and was.get(k) != new.get(k)]
         problem = f"{folder / CONFIG}: made by another configuration (differs in {', '.join(diff)})"
         raise FolderConflict(problem, "start over")
 

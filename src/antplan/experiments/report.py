@@ -467,11 +467,13 @@ def table_markdown(summary: dict[str, Any]) -> str:
 
 def oracle_sentence(frac: dict[str, Any]) -> str:
     """The oracle fraction as one sentence."""
-    pct = "n/a" if frac["fraction"] is None else f"{100 * frac['fraction']:.0f} %"
+    f = frac["fraction"]  # None in summary.json, NaN before it is written (0 / 0)
+    pct = "n/a" if f is None or not np.isfinite(f) else f"{100 * f:.0f} %"
     ival = _ival(*(None if x is None else 100 * x for x in (frac["lo"], frac["hi"])), digits=0)
     return (
         f"Fraction of oracle-ap's improvement that ap achieves (on the {frac['environments']} "
-        f"environments, {frac['sequences']} sequences where the oracle ran): {pct}"
+        f"environment{'s' if frac['environments'] != 1 else ''}, {frac['sequences']} sequences "
+        f"where the oracle ran): {pct}"
         f"{f' (95 % CI {ival})' if ival else ''}; avg cost per task there: myopic "
         f"{frac['myopic']:.1f}, ap {frac['ap']:.1f}, oracle-ap {frac['oracle_ap']:.1f}."
     )

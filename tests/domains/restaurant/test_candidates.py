@@ -154,3 +154,22 @@ def test_the_cap_holds_and_sampling_is_deterministic():
     assert small == env.alternate_goal_states(
         state, task, plan, end, len(alg1) + 7, generator="wide:2"
     )
+
+
+def test_a_cleaning_task_puts_the_washed_object_on_every_container():
+    """The mug is clean already: an empty plan, Alg. 1 has only the end; the cleaning edits
+    are the mug (washed) on every container that takes one more object."""
+    env, planner = generate(5), get_planner(domain="restaurant")
+    state = _start(mug1="countertop")
+    task = Task.parse("clean mug1")
+    plan, end = _decision(env, state, task, planner)
+    assert plan == [] and env.alternate_goal_states(state, task, plan, end, 5000) == [end]
+    cands = env.alternate_goal_states(state, task, plan, end, 5000, generator="followup")
+    keys = {goal_key(c) for c in cands}
+    for c in range(m.N_CONTAINERS):  # the edit written out by hand
+        where = list(end.where)
+        where[OBJ["mug1"]] = c
+        want = State(tuple(where), c, -1, end.dirty & ~(1 << OBJ["mug1"]), end.water, end.coffee)
+        crowded = where.count(c) > max(RELOCATE_CAPACITY, end.where.count(c))
+        assert (goal_key(want) in keys) != crowded, m.CONTAINERS[c]
+    assert len(cands) > 5

@@ -75,6 +75,8 @@ CASES = [
         {"bread": "servingtable3", "jar1": "breadshelf"},
         [("jar1", "cupshelf"), ("bread", "breadshelf")],
     ),
+    # an object carried to container 0 (the fountain) is re-placed like any other
+    ("clear countertop", {"cup1": "countertop"}, [("cup1", "fountain")]),
 ]
 
 
@@ -162,3 +164,13 @@ def test_the_env_leaves_out_candidates_that_make_a_new_pile(env):
     room = [max(RELOCATE_CAPACITY, end.where.count(c)) for c in range(m.N_CONTAINERS)]
     fits = [c for c in every[1:] if all(c.where.count(k) <= room[k] for k in range(13))]
     assert kept == [end, *fits] and len(fits) < len(every) - 1
+
+
+def test_a_conflict_names_every_offending_object_in_a_list():
+    """Two objects that cannot hold water: the conflict lists both, comma separated."""
+    from antplan.core.types import Goal
+    from antplan.domains.restaurant.goals import parse_goal
+
+    spec = parse_goal(Goal((("has-water", "bowl1"), ("has-water", "knife1"), ("clean", "mug1"))))
+    names = spec.conflict.removeprefix("goal: ").removesuffix(" cannot hold water")
+    assert names.split(", ") == ["bowl1", "knife1"]  # m.OBJECTS order

@@ -686,3 +686,25 @@ def test_relocate_respects_the_container_capacity(env):
     for _ in range(50):  # only container 4 and the others with room take an object
         nxt = env.relocate(full, rng)
         assert all(sum(c == k for c in nxt.where) <= RELOCATE_CAPACITY for k in range(13))
+
+
+def test_a_place_outside_the_containers_is_a_problem_naming_the_object(env):
+    """``where`` entries run from -1 (held) to the last container; one past either end is a
+    problem that names the object."""
+    s, mug = env.initial_state, OBJ["mug1"]
+
+    def at(c, held=-1):
+        where = list(s.where)
+        where[mug] = c
+        return replace(s, where=tuple(where), held=held)
+
+    assert at(m.N_CONTAINERS - 1).problems() == [] and at(-1, held=mug).problems() == []
+    for c in (-2, m.N_CONTAINERS):
+        problems = at(c).problems()
+        assert problems and all(isinstance(p, str) for p in problems)
+        assert any(p.startswith("where.mug1: ") for p in problems), (c, problems)
+
+
+def test_a_robot_off_the_places_is_a_problem_giving_the_range(env):
+    s = replace(env.initial_state, robot=m.N_PLACES)
+    assert f"robot: expected a place index 0-{m.N_PLACES - 1}, got {m.N_PLACES}" in s.problems()
