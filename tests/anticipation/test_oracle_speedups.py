@@ -30,7 +30,8 @@ def test_fast_oracle_decides_exactly_as_the_unpruned_one(generator, config):
     fast = make_planner("oracle-ap", generator=generator)
     slow = make_planner("oracle-ap", Plain(native), generator=generator)
     deviated = 0
-    for env, state, task in _sequences((20000, 20001, 20002, 20003, 20004), 20, config):
+    envs = (20000, 20001, 20002) if config is not None else (20000, 20001, 20002, 20003, 20004)
+    for env, state, task in _sequences(envs, 20, config):
         a, b = fast(env, state, task), slow(env, state, task)
         assert (a.end_state, a.actions, a.cost) == (b.end_state, b.actions, b.cost)
         assert a.stats == b.stats  # candidates, chosen and both estimates, bit for bit

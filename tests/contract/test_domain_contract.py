@@ -112,9 +112,11 @@ def test_every_exact_backend_gives_the_same_costs(world, plans):
     want = np.array([r.cost for _, _, r in plans], dtype=np.int64).reshape(len(states), -1)
     backends = [b for b in planner_specs(name) if b != "fd"]
     for backend in backends:
-        planner = get_planner(backend, domain=name)
-        got = cost_matrix(planner, env, states, goals)
-        assert got.dtype == np.int64 and np.array_equal(got, want), backend
+        # the pure-Python reference (seconds per restaurant problem) on the first two tasks;
+        # tests/domains/*/planners/ check it against the native planner on many more
+        k = 2 if backend == "python" else len(goals)
+        got = cost_matrix(get_planner(backend, domain=name), env, states, goals[:k])
+        assert got.dtype == np.int64 and np.array_equal(got, want[:, :k]), backend
 
 
 @pytest.mark.fd

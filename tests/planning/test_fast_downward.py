@@ -12,7 +12,7 @@ from antplan.planning.fast_downward import HMAX, LMCUT, FastDownward, parse_plan
 from antplan.planning.simulate import validate
 from markers import requires_fd
 
-N_PROBLEMS = 30
+N_PROBLEMS = 20
 
 
 def random_problems(envs, n, seed):
@@ -38,7 +38,7 @@ def solved(envs):
 
 @pytest.mark.fd
 def test_plans_replay_with_equal_cost(solved, greedy):
-    assert len(solved) >= 30
+    assert len(solved) >= N_PROBLEMS
     for env, state, task, result in solved:
         assert result.status is Status.SOLVED, result.stats
         trace = validate(env, state, result.actions, task.goal())

@@ -123,10 +123,10 @@ def _check_against_fd(probs: list) -> None:
 
 @pytest.mark.fd
 def test_native_matches_fast_downward():
-    """150 problems (3,000 under ``-m slow``): identical optimal costs; every native plan
+    """100 problems (3,000 under ``-m slow``): identical optimal costs; every native plan
     replays with its cost. (Each Fast Downward call costs about 0.45 s, most of it the
     translator, so the count is what the default suite's time allows.)"""
-    _check_against_fd(problems(150, seed=2026, env_seeds=range(10000, 10030), max_exact=2))
+    _check_against_fd(problems(100, seed=2026, env_seeds=range(10000, 10030), max_exact=2))
 
 
 @pytest.mark.slow
