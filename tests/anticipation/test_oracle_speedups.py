@@ -22,15 +22,19 @@ def _sequences(seeds, steps, config=None):
 
 
 @pytest.mark.parametrize(
-    ("generator", "config"),
-    [("wide:1", None), ("clear:1", None), ("alg1", None), ("wide:1", WorldConfig(cost_scale=25))],
-)
-def test_fast_oracle_decides_exactly_as_the_unpruned_one(generator, config):
+    ("generator", "config", "weight"),
+    [("wide:1", None, 1.0), ("clear:1", None, 1.0), ("alg1", None, 1.0),
+     ("wide:1", WorldConfig(cost_scale=25), 1.0), ("wide:1", None, 5.0)],
+)  # fmt: skip
+def test_fast_oracle_decides_exactly_as_the_unpruned_one(generator, config, weight):
+    """The bounded oracle (argmin of cost + weight x V_AP, pruned on cost / weight + V_AP)
+    decides as planning and scoring every candidate, at the paper's weight and the follow-up's."""
     native = get_planner("native")
-    fast = make_planner("oracle-ap", generator=generator)
-    slow = make_planner("oracle-ap", Plain(native), generator=generator)
+    fast = make_planner("oracle-ap", generator=generator, ap_weight=weight)
+    slow = make_planner("oracle-ap", Plain(native), generator=generator, ap_weight=weight)
     deviated = 0
-    envs = (20000, 20001, 20002) if config is not None else (20000, 20001, 20002, 20003, 20004)
+    few = config is not None or weight != 1
+    envs = (20000, 20001, 20002) if few else (20000, 20001, 20002, 20003, 20004)
     for env, state, task in _sequences(envs, 20, config):
         a, b = fast(env, state, task), slow(env, state, task)
         assert (a.end_state, a.actions, a.cost) == (b.end_state, b.actions, b.cost)
