@@ -203,18 +203,18 @@ def _generator_names() -> str:
 
 
 def add_candidates_option(
-    p: argparse.ArgumentParser, default: str | None = "alg1", default_help: str = "alg1"
+    p: argparse.ArgumentParser, default: str | None = "alg1", default_help: str | None = None
 ) -> None:
     """``--candidates GEN``: the A.P. policies' candidate generator (checked with the
     configuration, one line naming the flag); ``default`` None: the caller's own default,
-    which ``default_help`` describes."""
+    which ``default_help`` describes (without it, the help names ``default``)."""
     p.add_argument(
         "--candidates",
         default=default,
         metavar="GEN",
         help="candidate generator of the A.P. policies: alg1 (the paper's Alg. 1) or a "
         f"domain's own ({_generator_names()}; K objects relocated or edits combined, "
-        f"docs/beyond-alg1.md); default: {default_help}",
+        f"docs/beyond-alg1.md); default: {default_help or default}",
     )
 
 
