@@ -146,20 +146,28 @@ def score(out: Path, only: set[str] | None = None) -> dict:
     return doc
 
 
-def check(name: str, tests: list[str]) -> int:
-    """Run ``tests`` (paths of this repository's tests, any pytest arguments) against mutant
-    ``name`` of an earlier run's ``mutants/``, in a fresh process; 0 means the mutant survives
-    them. A test written after the run is judged without re-running mutmut."""
-    if not (MUTANTS / "src" / "antplan").is_dir():
-        raise SystemExit("mutation: no mutants/ yet; run scripts/mutation.py first")
+def run_tests(
+    src: Path, tests: list[str], env: dict[str, str] | None = None, capture: bool = False
+) -> subprocess.CompletedProcess:
+    """Run ``tests`` (this repository's, any pytest arguments) in a fresh process that imports
+    ``antplan`` from ``src`` (a mutated copy) instead of the install; pytest's exit code is
+    the ``returncode`` (``capture``: its output is kept, as text, not printed)."""
     code = (
         f"import sys; sys.path.insert(0, {str(ROOT / 'scripts')!r}); import mutation;"
-        f" mutation._unhook_editable_install(); sys.path.insert(0, {str(MUTANTS / 'src')!r});"
+        f" mutation._unhook_editable_install(); sys.path.insert(0, {str(src)!r});"
         " import pytest; sys.exit(pytest.main(sys.argv[1:]))"
     )
-    env = {**os.environ, "MUTANT_UNDER_TEST": name}
     args = [sys.executable, "-c", code, "-q", "-x", "-p", "no:randomly", *tests]
-    return subprocess.run(args, cwd=ROOT, env=env, check=False).returncode
+    env = {**os.environ, **(env or {})}
+    return subprocess.run(args, cwd=ROOT, env=env, check=False, capture_output=capture, text=True)
+
+
+def check(name: str, tests: list[str]) -> int:
+    """Run ``tests`` against mutant ``name`` of an earlier run's ``mutants/``; 0 means the
+    mutant survives them. A test written after the run is judged without re-running mutmut."""
+    if not (MUTANTS / "src" / "antplan").is_dir():
+        raise SystemExit("mutation: no mutants/ yet; run scripts/mutation.py first")
+    return run_tests(MUTANTS / "src", tests, {"MUTANT_UNDER_TEST": name}).returncode
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -198,21 +206,48 @@ def main(argv: list[str] | None = None) -> int:
         args.mutants = sorted(k for k in only if verdicts[k] is None or verdicts[k] in again)
         args.score_only = args.score_only or not args.mutants
     if not args.score_only:
-        libs = _native_libraries()
-        _unhook_editable_install()
-        _link_native(libs)
-        from mutmut.__main__ import cli
-
-        cmd = ["run", *args.mutants]
-        if args.max_children:
-            cmd[1:1] = ["--max-children", str(args.max_children)]
-        try:
-            cli(cmd, standalone_mode=False)
-        except (KeyboardInterrupt, SystemExit):
-            pass
-        os.chdir(ROOT)
+        reset = _run_mutmut(args.mutants, args.max_children, only)
+        if reset and not os.environ.get("ANTPLAN_MUTATION_RERUN"):
+            # mutmut resets verdicts when tests changed only after it was told what to run
+            print(f"mutation: {len(reset)} mutants of the sample were reset; testing them now")
+            again = [
+                sys.executable,
+                __file__,
+                "--sample",
+                str(args.sample),
+                "--seed",
+                str(args.seed),
+            ]
+            again += ["--out", str(args.out)]
+            if args.max_children:
+                again += ["--max-children", str(args.max_children)]
+            env = {**os.environ, "ANTPLAN_MUTATION_RERUN": "1"}
+            return subprocess.run(again, env=env, check=False).returncode
     score(args.out, only)
     return 0
+
+
+def _run_mutmut(names: list[str], max_children: int | None, only: set[str] | None) -> list[str]:
+    """``mutmut run`` of ``names`` (all when empty) in this process; the mutants of the sample
+    ``only`` left without a verdict that were not named (mutmut reset them: tests changed)."""
+    libs = _native_libraries()
+    _unhook_editable_install()
+    _link_native(libs)
+    from mutmut.__main__ import cli
+
+    cmd = ["run", *names]
+    if max_children:
+        cmd[1:1] = ["--max-children", str(max_children)]
+    try:
+        cli(cmd, standalone_mode=False)
+    except (KeyboardInterrupt, SystemExit):
+        pass
+    os.chdir(ROOT)
+    if only is None:
+        return []
+    named = set(names)
+    verdicts = {k: c for codes in _verdicts().values() for k, c in codes.items()}
+    return sorted(k for k in only if verdicts[k] is None and k not in named)
 
 
 if __name__ == "__main__":

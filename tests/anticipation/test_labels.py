@@ -158,3 +158,18 @@ def test_dataset_shards_lists_by_seed_and_checks_the_manifest_sha256(tmp_path, e
     with pytest.raises(labels.DamagedShard, match=f"{paths[1].name}: damaged"):
         labels.dataset_shards(folder)
     assert labels.dataset_shards(folder, verify=False) == paths
+
+
+def test_read_shard_checks_the_given_sha256_and_the_row_order(tmp_path, env):
+    """A manifest's sha256 overrides the shard's own record (a stale record would vouch for
+    swapped bytes), and rows out of order are refused, naming the file and the column."""
+    path = tmp_path / "s.parquet"
+    labels.write_shard(path, env, *_fake(env, 3))
+    with pytest.raises(labels.DamagedShard, match=r"s.parquet: damaged .* the recorded 000000"):
+        labels.read_shard(path, "0" * 64)
+    table = pq.read_table(path)
+    shuffled = table.set_column(0, "state", pa.array([2, 1, 0], pa.int32()))
+    pq.write_table(shuffled, path)
+    labels.certify(path)
+    with pytest.raises(AntplanError, match=r"s.parquet: column 'state' must be 0..2 in order"):
+        labels.read_shard(path)

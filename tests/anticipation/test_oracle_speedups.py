@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from antplan.anticipation import planners as pl
-from antplan.anticipation.cost import task_costs
+from antplan.anticipation.cost import expected_cost, task_costs
 from antplan.anticipation.planners import _solve, make_planner
 from antplan.domains.blockworld import WorldConfig, generate
 from antplan.planning import get_planner
@@ -109,3 +109,59 @@ def test_learned_ap_costs_from_the_batch_match_the_goal_costs():
         )
         deviated += a.stats.get("chosen", 0) > 0
     assert deviated >= 3
+
+
+def _states_and_exact(seed: int, n: int = 40):
+    env = generate(seed)
+    rng = np.random.default_rng(seed + 5)
+    states = [env.random_state(rng) for _ in range(n)]
+    return env, states, _solve_values(env, states), rng
+
+
+@pytest.mark.parametrize("weight", [1.0, 5.0])
+def test_bounded_estimates_are_exact_wherever_they_could_decide(weight):
+    """The oracle's estimates given plan costs: exact for every state that could be chosen
+    (cost + weight x estimate not above the least exact total); elsewhere a lower bound."""
+    ap = make_planner("oracle-ap", generator="wide:1", ap_weight=weight)
+    pruned = 0
+    for seed in (20000, 20003):
+        env, states, exact, rng = _states_and_exact(seed)
+        for _ in range(4):
+            costs = rng.integers(0, 80, size=len(states)).astype(np.float64)
+            est = ap._estimate(env, states, costs)
+            least = np.min(costs + weight * exact)
+            could = costs + weight * est <= least + 1e-9
+            assert (est <= exact).all()
+            assert np.array_equal(est[could], exact[could])
+            assert ap._pick(costs, est) == ap._pick(costs, exact)
+            pruned += int((est < exact).sum())
+    assert pruned > 20  # not vacuous: the bound did stand in for many exact values
+
+
+def test_the_bound_computes_exact_values_in_full_batches_in_bound_order(monkeypatch):
+    """Exact V_AP rows come in batches of _BATCH (only the last one smaller), and at most one
+    batch's worth of them has a bounded total above the least exact total (the price of
+    batching, not of a weak order or a late stop)."""
+    batches = []
+    exact_rows = pl._exact_rows
+
+    def recorded(env, states, costs, matrix, rows, planner):
+        batches.append(list(rows))
+        return exact_rows(env, states, costs, matrix, rows, planner)
+
+    monkeypatch.setattr(pl, "_exact_rows", recorded)
+    native = get_planner("native")
+    for seed in (20000, 20003):
+        env, states, exact, rng = _states_and_exact(seed)
+        goals = [t.goal() for t, _ in env.tasks]
+        bound = expected_cost(env, native.lower_bounds(env, states, goals))
+        for _ in range(4):
+            costs = rng.integers(0, 30, size=len(states)).astype(np.float64)
+            batches.clear()
+            pl._bounded_exact(pl.exact_estimator(), env, states, costs)
+            sizes = [len(b) for b in batches]
+            assert batches[0][0] == 0 and all(s == pl._BATCH for s in sizes[:-1]), sizes
+            done = [i for b in batches for i in b]
+            assert len(done) < len(states)  # not vacuous: some states were left to the bound
+            above = [i for i in done if costs[i] + bound[i] > np.min(costs + exact) + 1e-9]
+            assert len(above) < pl._BATCH, (sizes, above)

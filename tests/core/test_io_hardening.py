@@ -120,7 +120,10 @@ def test_messages_are_cut_at_word_boundaries():
     assert len(cut) <= 60 and cut.endswith(" ...")
     assert text.startswith(cut[:-4]) and text[len(cut) - 4] == " "  # whole words only
     assert first_line(ValueError("a\nb")) == "a"
-    assert shorten("x" * 300, 50) == "x" * 47 + " ..."  # one long word: cut, but marked
+    assert shorten("x" * 300, 50) == "x" * 46 + " ..."  # one long word: cut, but marked
+    for n in range(40, 60):  # a cut that falls on a space still fits the limit (was limit + 1)
+        words = "a" * (n - 4) + " " + "b" * 30
+        assert len(shorten(words, n)) <= n and shorten(words, n).endswith(" ...")
     assert plural(1, "environment") == "1 environment" and plural(2, "worker") == "2 workers"
 
 

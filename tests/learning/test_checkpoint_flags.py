@@ -10,6 +10,7 @@ import pytest
 from antplan.anticipation.labels import load_dataset
 from antplan.learning.checkpoint import PATH_FIELDS, load_checkpoint
 from antplan.learning.dataset import load_graphs
+from antplan.learning.decisions import decision_quality
 from antplan.learning.estimator import Estimator
 from antplan.learning.train import TrainConfig, predict, train
 
@@ -28,8 +29,8 @@ def test_every_flag_survives_the_round_trip(tiny_data, tmp_path, flags):
         output=str(tmp_path / "m.pt"),
         epochs=2,
         decision_envs=1,
-        decision_sequences=2,
-        decision_length=2,
+        decision_sequences=3,  # enough decisions for a wrong robot flag to move a figure
+        decision_length=5,
         **flags,
     )
     report = train(cfg, log=lambda m: None)
@@ -52,3 +53,10 @@ def test_every_flag_survives_the_round_trip(tiny_data, tmp_path, flags):
     assert np.abs(got - ref).max() <= 1e-4 * np.abs(ref).max()
     wrong = predict(ck.model, other, ck.target_scale)  # the flag matters: the test could fail
     assert np.abs(wrong - ref).max() > 1e-2 * np.abs(ref).max()
+    # the report's decision figures are those of the saved model, built with the same flags
+    again = decision_quality(est, [labels[0].env], sequences=3, length=5)
+    got = {k: v for k, v in report["decisions"].items() if k != "spearman_within_env"}
+    assert got.keys() == again.keys() and got["notes"] == again["notes"]
+    for key, value in again.items():
+        if key != "notes":
+            assert got[key] == pytest.approx(value, rel=1e-6, nan_ok=True), key

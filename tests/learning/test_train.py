@@ -14,7 +14,7 @@ from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
 from antplan.learning.dataset import load_graphs
 from antplan.learning.estimator import Estimator
-from antplan.learning.train import TrainConfig, predict, train
+from antplan.learning.train import TrainConfig, _write_curve, predict, train
 
 
 @pytest.fixture(scope="module")
@@ -210,3 +210,24 @@ def test_train_config_sizes_name_the_field_and_the_value(name):
     with pytest.raises(AntplanError) as exc:
         TrainConfig(train="t", output="m.pt", **{name: 0})
     assert str(exc.value) == f"train config: {name} must be at least 1, got 0"
+
+
+def test_the_curve_png_draws_the_csv_numbers(tmp_path, monkeypatch):
+    """The learning-curve figure plots each epoch's training and validation MAE, labelled
+    with what is measured and in which units."""
+    import matplotlib.pyplot as plt
+
+    drawn = []
+    monkeypatch.setattr(plt, "close", drawn.append)  # keep the figure to look at it
+    cfg = TrainConfig(train="t", output=str(tmp_path / "m.pt"))
+    rows = [
+        {"epoch": 1, "train_mae": 5.0, "val_mae": 6.0, "seconds": 0.1},
+        {"epoch": 2, "train_mae": 4.0, "val_mae": 5.5, "seconds": 0.2},
+    ]
+    _write_curve(cfg, rows)
+    (ax,) = drawn[0].axes
+    lines = {ln.get_label(): (list(ln.get_xdata()), list(ln.get_ydata())) for ln in ax.lines}
+    assert lines == {"train": ([1, 2], [5.0, 4.0]), "validation": ([1, 2], [6.0, 5.5])}
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("epoch", "MAE of V_AP (cost units)")
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["train", "validation"]
+    assert cfg.sidecar(".curve.png").read_bytes()[:4] == b"\x89PNG"

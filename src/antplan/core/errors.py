@@ -22,8 +22,9 @@ def shorten(text: str, limit: int = 200) -> str:
     text = " ".join(str(text).split())
     if len(text) <= limit:
         return text
-    cut = text[: limit - 3]
-    if text[limit - 3] != " " and " " in cut:
+    keep = limit - len(" ...")
+    cut = text[:keep]
+    if text[keep] != " " and " " in cut:
         cut = cut.rsplit(" ", 1)[0]
     return cut.rstrip(" ,;:") + " ..."
 

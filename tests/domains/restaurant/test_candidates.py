@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.planners import candidate_generator
+from antplan.core.candidates import GeneratorSpec
 from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
+from antplan.domains.restaurant import goals
 from antplan.domains.restaurant import model as m
-from antplan.domains.restaurant.candidates import FOLLOWUP_CAP, goal_key
+from antplan.domains.restaurant.candidates import FOLLOWUP_CAP, goal_key, widen
 from antplan.domains.restaurant.generate import generate
 from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
@@ -173,3 +175,52 @@ def test_a_cleaning_task_puts_the_washed_object_on_every_container():
         crowded = where.count(c) > max(RELOCATE_CAPACITY, end.where.count(c))
         assert (goal_key(want) in keys) != crowded, m.CONTAINERS[c]
     assert len(cands) > 5
+
+
+# Edges: a clear task drawing the room left among its follow-up edits; wide:K and the bread.
+
+
+def test_a_crowded_clear_task_draws_the_room_left_sorted_and_seeded():
+    env = generate(5)
+    state = env.random_state(np.random.default_rng(5))
+    task = Task.parse("clear servingtable3")
+    cleared = [o for o in range(m.N_OBJECTS) if state.where[o] == CON["servingtable3"]]
+    assert len(cleared) == 5  # 9^5 re-placements: far more than the room below
+    plan, end = _decision(env, state, task, get_planner(domain="restaurant"))
+    base = goals.alternate_goal_states(env, state, task, plan, end, 10)
+    spec, manipulated = GeneratorSpec("followup", 1), goals.manipulated_objects(plan)
+    got = widen(env, state, task, base, manipulated, spec, 14)
+    assert got[:10] == base and len(got) == 14
+    extras = got[10:]
+    keys = [goal_key(c) for c in extras]
+    assert keys == sorted(keys) and len(set(keys)) == 4  # drawn, then sorted
+    assert not set(keys) & {goal_key(b) for b in base}
+    for c in extras:
+        env.check_state(c)
+        assert env.satisfies(c, task.goal())
+        changed = {o for o in range(m.N_OBJECTS) if c.where[o] != end.where[o]}
+        assert changed <= set(cleared)
+    assert widen(env, state, task, base, manipulated, spec, 14) == got  # same inputs, same list
+
+
+def _moved_by_extras(env, state, task, generator):
+    plan, end = _decision(env, state, task, get_planner(domain="restaurant"))
+    alg1 = env.alternate_goal_states(state, task, plan, end, 5000)
+    cands = env.alternate_goal_states(state, task, plan, end, 5000, generator=generator)
+    assert len(cands) > len(alg1)
+    base_where = {c.where[OBJ["bread"]] for c in alg1}
+    return {c.where[OBJ["bread"]] for c in cands[len(alg1) :]} - base_where
+
+
+@pytest.mark.parametrize(
+    ("task", "moves_bread"),
+    [("serve-water cup1 servingtable1", True), ("serve-sandwich servingtable1", False)],
+)
+def test_wide_moves_the_bread_unless_the_task_names_it(task, moves_bread):
+    spots = [CON["dishshelf"]] * m.N_OBJECTS
+    for o, c in {"cup1": "countertop", "bread": "breadshelf", "knife1": "cutleryshelf"}.items():
+        spots[OBJ[o]] = CON[c]
+    spots[OBJ["orangespread"]] = CON["spreadshelf"]
+    state = State(tuple(spots), m.START, -1, 0, 0, 0, False)
+    new_places = _moved_by_extras(generate(5), state, Task.parse(task), "wide:1")
+    assert bool(new_places) == moves_bread

@@ -5,10 +5,11 @@ import itertools
 import pytest
 
 from antplan.core.errors import AntplanError
+from antplan.core.types import Goal
 from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.generate import generate
 from antplan.domains.restaurant.goals import alternate_goal_states as alg1
-from antplan.domains.restaurant.goals import manipulated_objects
+from antplan.domains.restaurant.goals import manipulated_objects, parse_goal
 from antplan.domains.restaurant.planners.native import NativePlanner
 from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
@@ -174,3 +175,42 @@ def test_a_conflict_names_every_offending_object_in_a_list():
     spec = parse_goal(Goal((("has-water", "bowl1"), ("has-water", "knife1"), ("clean", "mug1"))))
     names = spec.conflict.removeprefix("goal: ").removesuffix(" cannot hold water")
     assert names.split(", ") == ["bowl1", "knife1"]  # m.OBJECTS order
+
+
+# Edges: a pinned object wanted clear conflicts at every container; a capped G_tau repeats no end.
+
+
+@pytest.mark.parametrize("container", m.CONTAINERS)
+def test_at_and_clear_of_one_container_conflict_at_every_container(container):
+    spec = parse_goal(Goal((("at", "cup1", container), ("clear", container))))
+    assert spec.conflict == f"goal puts cup1 at {container} and wants it clear"
+    for other in m.CONTAINERS:
+        if other != container:
+            assert parse_goal(Goal((("at", "cup1", container), ("clear", other)))).conflict == ""
+
+
+def _clear_countertop(env):
+    """cup1 carried from the countertop to the fountain: one moving object, 12 containers."""
+    where = [CON["dishshelf"]] * m.N_OBJECTS
+    where[OBJ["cup1"]] = CON["countertop"]
+    start = State(tuple(where))
+    plan = [
+        ("move", m.PLACES[start.robot], "countertop"),
+        ("pick", "cup1", "countertop"),
+        ("move", "countertop", "fountain"),
+        ("place", "cup1", "fountain"),
+    ]
+    task = Task.parse("clear countertop")
+    return start, task, plan, validate(env, start, plan, task.goal()).end
+
+
+def test_a_capped_sample_never_repeats_the_myopic_end():
+    env = generate(21)
+    start, task, plan, end = _clear_countertop(env)
+    full = alg1(env, start, task, plan, end, 10**6)
+    assert len(full) == m.N_CONTAINERS - 1  # brute force: any container but the countertop
+    for limit in range(2, len(full)):  # every cap that samples
+        capped = alg1(env, start, task, plan, end, limit)
+        assert capped[0] == end and end not in capped[1:]
+        assert len(capped) == limit and len(set(capped)) == limit
+        assert set(capped) <= set(full)
