@@ -1,8 +1,10 @@
 """Shared test helpers (``tests/`` is on ``sys.path``: ``from planner_helpers import Plain``).
 
 ``Plain``: a planner seen without its batch capabilities (``plan_ends``, ``lower_bounds``),
-the unpruned reference path of the oracle's fast paths. ``walk``: random applicable actions,
-for states that hold objects, water, coffee and the served products.
+the unpruned reference path of the oracle's fast paths. ``Counting``: a backend that counts
+its calls (or refuses one goal), and ``no_default_backend``: any use of the domain default
+backend fails the test; together they show a backend passed in is the one used. ``walk``:
+random applicable actions, for states that hold objects, water, coffee and the served products.
 """
 
 import numpy as np
@@ -22,6 +24,45 @@ class Plain:
 
     def cost_matrix(self, env, states, goals):
         return self.inner.cost_matrix(env, states, goals)
+
+
+class Counting(Plain):
+    """``inner`` (default: the domain default backend) counting its calls; ``refuse``: a goal
+    it answers as unsolvable."""
+
+    def __init__(self, inner=None, refuse=None):
+        from antplan.planning import get_planner
+
+        super().__init__(inner if inner is not None else get_planner())
+        self.name, self.calls, self.refuse = "counting", 0, refuse
+
+    def solve(self, env, state, goal):
+        from antplan.core.types import PlanResult, Status
+
+        self.calls += 1
+        if self.refuse is not None and goal == self.refuse:
+            return PlanResult(Status.UNSOLVABLE, None)
+        return super().solve(env, state, goal)
+
+    def solve_many(self, env, state, goals):
+        self.calls += 1
+        return super().solve_many(env, state, goals)
+
+    def cost_matrix(self, env, states, goals):
+        self.calls += 1
+        return super().cost_matrix(env, states, goals)
+
+
+def no_default_backend(monkeypatch) -> None:
+    """Make any use of the domain default backend fail the test."""
+    import antplan.anticipation.planners as planners
+    import antplan.planning as planning
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the domain default backend was used")
+
+    monkeypatch.setattr(planners, "_domain_backend", refuse)
+    monkeypatch.setattr(planning, "get_planner", refuse)
 
 
 def walk(env, state, rng: np.random.Generator, steps: int):

@@ -1,5 +1,7 @@
 """Data set read errors name the file and what was expected: a manifest of another schema,
-and a shard that disappears between its verification and its read."""
+and a shard that disappears between its verification and its read. A manifest's sha256
+entries as ``dataset_checksums`` gives them: a string is the shard's checksum, anything else
+(a number, null, missing) is none (None), so the shard's own record vouches for it."""
 
 import json
 
@@ -47,3 +49,22 @@ def test_a_shard_removed_after_its_check_is_named_as_missing(tmp_path, env, monk
     with pytest.raises(AntplanError) as exc:
         labels.read_shard(path)
     assert str(exc.value) == f"{path}: no such shard"
+
+
+def test_a_non_string_sha256_in_the_manifest_is_no_checksum(tmp_path, envs):
+    folder = tmp_path / "ds"
+    paths = {s: _shard(folder, envs[s]) for s in (1, 2, 3, 4)}
+    entries = {1: {"sha256": 12345}, 2: {"sha256": None}, 3: {}, 4: {"sha256": "ab" * 32}}
+    manifest = {
+        "schema": labels.MANIFEST_SCHEMA,
+        "shards": [
+            {"seed": s, "file": f"shards/{paths[s].name}", **extra}
+            for s, extra in reversed(entries.items())
+        ],
+    }
+    (folder / labels.MANIFEST).write_text(json.dumps(manifest))
+    got = labels.dataset_checksums(folder)
+    assert got == [(paths[1], None), (paths[2], None), (paths[3], None), (paths[4], "ab" * 32)]
+    assert all(sha is None or isinstance(sha, str) for _, sha in got)
+    # without a usable manifest checksum, the shard's own record vouches: it reads
+    assert [labels.read_shard(p, sha).seed for p, sha in got[:3]] == [1, 2, 3]

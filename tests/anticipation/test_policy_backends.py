@@ -13,48 +13,12 @@ from antplan.anticipation.planners import (
 )
 from antplan.anticipation.prepare import prepare
 from antplan.core.errors import AntplanError
-from antplan.core.types import PlanResult, Status
 from antplan.domains.blockworld import generate
-from antplan.planning import get_planner
-
-
-class Counting:
-    """A backend that counts its solve calls and passes them on (or refuses one task)."""
-
-    def __init__(self, refuse=None):
-        self.inner = get_planner()  # the default (native when built): the same ties
-        self.name, self.capabilities = "counting", self.inner.capabilities
-        self.calls, self.refuse = 0, refuse
-
-    def solve(self, env, state, goal):
-        self.calls += 1
-        if goal == self.refuse:
-            return PlanResult(Status.UNSOLVABLE, None)
-        return self.inner.solve(env, state, goal)
-
-    def solve_many(self, env, state, goals):
-        self.calls += 1
-        return self.inner.solve_many(env, state, goals)
-
-    def cost_matrix(self, env, states, goals):
-        self.calls += 1
-        return self.inner.cost_matrix(env, states, goals)
+from planner_helpers import Counting, no_default_backend
 
 
 def blocks_estimator(env, states):
     return np.array([float(sum(s.blocks)) for s in states])
-
-
-def _no_default_backend(monkeypatch):
-    """Make any use of the domain default backend fail the test."""
-    import antplan.anticipation.planners as planners
-    import antplan.planning as planning
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("the domain default backend was used")
-
-    monkeypatch.setattr(planners, "_domain_backend", refuse)
-    monkeypatch.setattr(planning, "get_planner", refuse)
 
 
 @pytest.mark.parametrize("name", POLICY_NAMES)
@@ -66,7 +30,7 @@ def test_every_policy_uses_its_backend_and_the_default_agrees(name, monkeypatch)
     backend = Counting()
     policy = make_planner(name, blocks_estimator, backend, prep_iterations=3)
     with monkeypatch.context() as m:
-        _no_default_backend(m)
+        no_default_backend(m)
         if policy.prepare is not None:
             policy.prepare(env, env.initial_state, np.random.default_rng(0))
             assert backend.calls >= 1

@@ -9,6 +9,7 @@ from antplan.anticipation.cost import draw_tasks
 from antplan.anticipation.planners import Anticipatory, exact_estimator, make_planner
 from antplan.domains.blockworld import generate
 from antplan.planning import get_planner
+from planner_helpers import Counting, no_default_backend
 
 
 def _replay(env, planner, oracle, n):
@@ -39,39 +40,10 @@ def test_sequence_states_follow_the_oracle_that_scores_end_states():
     assert st.sequence_states(env, n, planner) == want
 
 
-class Counting:
-    """A backend that counts its calls and passes them on to the default."""
-
-    def __init__(self):
-        self.inner = get_planner()
-        self.name, self.capabilities = "counting", self.inner.capabilities
-        self.calls = 0
-
-    def solve(self, env, state, goal):
-        self.calls += 1
-        return self.inner.solve(env, state, goal)
-
-    def solve_many(self, env, state, goals):
-        self.calls += 1
-        return self.inner.solve_many(env, state, goals)
-
-    def cost_matrix(self, env, states, goals):
-        self.calls += 1
-        return self.inner.cost_matrix(env, states, goals)
-
-
 def test_mixed_states_plan_with_the_given_backend(monkeypatch):
-    import antplan.anticipation.planners as planners
-    import antplan.planning as planning
-
     env, backend = generate(4), Counting()
     want = env.sample_states(5) + st.sequence_states(env, 4, get_planner())
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("the domain default backend was used")
-
-    monkeypatch.setattr(planners, "_domain_backend", refuse)
-    monkeypatch.setattr(planning, "get_planner", refuse)
+    no_default_backend(monkeypatch)
     got = st.states_to_label(env, 9, "mixed", backend)
     assert backend.calls >= 1 and got == want
     with pytest.raises(AssertionError, match="default backend"):  # the refusal is in force

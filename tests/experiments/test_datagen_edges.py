@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import antplan
-import antplan.anticipation.planners as planners
 import antplan.planning as planning
 from antplan.anticipation import labels
 from antplan.anticipation.horizon import horizon_cost
@@ -18,50 +17,28 @@ from antplan.cli import main
 from antplan.core.io import shard_path
 from antplan.experiments import datagen as dg
 from markers import HAS_NATIVE
+from planner_helpers import Counting, no_default_backend
 
 FAST = "native" if HAS_NATIVE else "python"
-
-
-class Recording:
-    """A backend that counts the calls it gets and passes them on to the real one."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.capabilities = inner, "recording", inner.capabilities
-        self.calls = 0
-
-    def solve(self, env, state, goal):
-        self.calls += 1
-        return self.inner.solve(env, state, goal)
-
-    def solve_many(self, env, state, goals):
-        self.calls += 1
-        return self.inner.solve_many(env, state, goals)
-
-    def cost_matrix(self, env, states, goals):
-        self.calls += 1
-        return self.inner.cost_matrix(env, states, goals)
 
 
 def _label_with_recording(monkeypatch, tmp_path, cfg, seed):
     """Run one job of ``cfg`` in-process with its backend wrapped; any use of the domain
     default backend (``get_planner`` without a name) fails the test."""
     real = planning.get_planner
-    rec = Recording(real(cfg.backend, domain=cfg.domain))
+    rec = Counting(real(cfg.backend, domain=cfg.domain))
 
     def get_planner(name=None, domain="blockworld", **options):
         if name != cfg.backend:
             raise AssertionError(f"the domain default backend was used (name={name!r})")
         return rec
 
-    def refuse(*args, **kwargs):
-        raise AssertionError("the domain default backend was used")
-
     folder = tmp_path / "train"
     dg.prepare_data_folder(folder)
     (job,) = dg.label_jobs(folder, cfg, [seed])
     with monkeypatch.context() as m:
-        m.setattr(planning, "get_planner", get_planner)
-        m.setattr(planners, "_domain_backend", refuse)
+        no_default_backend(m)
+        m.setattr(planning, "get_planner", get_planner)  # the job's own backend, by name
         dg.label_shard(job)
     return rec, labels.read_shard(shard_path(folder, seed))
 

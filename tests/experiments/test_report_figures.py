@@ -5,30 +5,14 @@ warning of a damaged estimator quality file."""
 import logging
 from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
 from antplan.core.errors import AntplanError
 from antplan.core.io import read_json
 from antplan.experiments import report
-from antplan.experiments.evaluate import COLUMNS
+from report_helpers import result_rows
 
-
-def _rows(costs, prep=None):
-    """Rows from {planner: {(env, seq): [task costs]}}; ``prep`` {planner: {(env, seq): cost}}
-    on the first task's row, as the evaluation writes it."""
-    prep = prep or {}
-    cols = {k: [] for k in COLUMNS}
-    for p, seqs in costs.items():
-        for (e, s), cs in seqs.items():
-            for i, c in enumerate(cs):
-                pc = prep.get(p, {}).get((e, s), 0) if i == 0 else 0
-                values = (e, s, i, p, "A:red", c, pc, 0.01, 0.0, 1, False)
-                for k, v in zip(cols, values, strict=True):
-                    cols[k].append(v)
-    return {
-        k: np.array(v, dtype=object if k in ("planner", "task") else None) for k, v in cols.items()
-    }
+_rows = result_rows
 
 
 def _drawn(monkeypatch, rows, path):

@@ -21,6 +21,15 @@ def _quiet(message):
     pass
 
 
+def _config(tiny_data, tmp_path, **options) -> TrainConfig:
+    """One epoch of a width-8 model on the tiny data, validated, without decision metrics."""
+    train_dir, val_dir = tiny_data
+    base = dict(epochs=1, hidden=8, decision_envs=0)
+    return TrainConfig(
+        train=str(train_dir), val=str(val_dir), output=str(tmp_path / "m.pt"), **base | options
+    )
+
+
 @pytest.mark.parametrize("lr", [0.0, -0.0])
 def test_a_learning_rate_of_zero_is_refused(lr):
     with pytest.raises(AntplanError) as exc:
@@ -35,16 +44,8 @@ def _mae(model, graphs, scale):
 def test_robot_node_graphs_are_the_ones_validated(tiny_data, tmp_path):
     """With ``robot_node`` the reported validation MAE is that of the saved model on graphs
     with a robot node (on graphs without one it differs, if only in the fourth digit)."""
-    train_dir, val_dir = tiny_data
-    cfg = TrainConfig(
-        train=str(train_dir),
-        val=str(val_dir),
-        output=str(tmp_path / "m.pt"),
-        epochs=1,
-        hidden=8,
-        robot_node=True,
-        decision_envs=0,
-    )
+    val_dir = tiny_data[1]
+    cfg = _config(tiny_data, tmp_path, robot_node=True)
     report = train(cfg, log=_quiet)
     ck = load_checkpoint(cfg.output)
     with_robot, _ = load_graphs(val_dir, True)
@@ -59,15 +60,7 @@ def test_graph_caches_go_to_cache_dir(tiny_data, tmp_path):
     from there with the same options finds the cache."""
     train_dir, val_dir = tiny_data
     cache = tmp_path / "cache"
-    cfg = TrainConfig(
-        train=str(train_dir),
-        val=str(val_dir),
-        output=str(tmp_path / "m.pt"),
-        epochs=1,
-        hidden=8,
-        cache_dir=str(cache),
-        decision_envs=0,
-    )
+    cfg = _config(tiny_data, tmp_path, cache_dir=str(cache))
     train(cfg, log=_quiet)
     assert len(list(cache.glob("graphs-*.pt"))) == 2  # the training and the validation set
     for folder in (train_dir, val_dir):
@@ -76,15 +69,7 @@ def test_graph_caches_go_to_cache_dir(tiny_data, tmp_path):
 
 
 def test_quality_line_is_the_report_in_its_order(tiny_data, tmp_path):
-    train_dir, val_dir = tiny_data
-    cfg = TrainConfig(
-        train=str(train_dir),
-        val=str(val_dir),
-        output=str(tmp_path / "m.pt"),
-        epochs=1,
-        hidden=8,
-        decision_envs=0,
-    )
+    cfg = _config(tiny_data, tmp_path)
     lines = []
     report = train(cfg, log=lines.append)
     quality = [line for line in lines if line.startswith("quality: ")]
