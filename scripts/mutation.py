@@ -196,8 +196,11 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault(var, "1")
     only = None
     if args.sample is not None:
-        if args.mutants or not MUTANTS.is_dir():
-            raise SystemExit("mutation: --sample takes no patterns and needs a generated mutants/")
+        if args.mutants:
+            raise SystemExit("mutation: --sample takes no mutant patterns")
+        if not MUTANTS.is_dir():  # a fresh clone: make the mutants first, then sample them
+            _generate(args.max_children)
+            return subprocess.run([sys.executable, __file__, *argv], check=False).returncode
         verdicts = {k: c for codes in _verdicts().values() for k, c in codes.items()}
         only = sample(verdicts, args.sample, args.seed)
         # what the sample still needs (a named mutant is always re-run); none left: count only.
@@ -227,6 +230,21 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+NO_MUTANT = "antplan.__no_such_mutant__"
+
+
+def _generate(max_children: int | None) -> None:
+    """Make ``mutants/`` (every mutant, and mutmut's map of the tests that reach each function)
+    without testing a mutant. mutmut has no command for that; asked for a mutant that does not
+    exist, it stops with an AssertionError after both steps."""
+    print("mutation: no mutants/ yet; generating the mutants and mutmut's test map first")
+    try:
+        _run_mutmut([NO_MUTANT], max_children, None)
+    except AssertionError as exc:
+        if "nothing matches" not in str(exc):
+            raise
+
+
 def _run_mutmut(names: list[str], max_children: int | None, only: set[str] | None) -> list[str]:
     """``mutmut run`` of ``names`` (all when empty) in this process; the mutants of the sample
     ``only`` left without a verdict that were not named (mutmut reset them: tests changed)."""
@@ -242,7 +260,8 @@ def _run_mutmut(names: list[str], max_children: int | None, only: set[str] | Non
         cli(cmd, standalone_mode=False)
     except (KeyboardInterrupt, SystemExit):
         pass
-    os.chdir(ROOT)
+    finally:
+        os.chdir(ROOT)
     if only is None:
         return []
     named = set(names)
