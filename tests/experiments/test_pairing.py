@@ -165,6 +165,15 @@ def test_a_failing_decision_names_the_environment_policy_and_task(env):
         ev.run_sequence(env, Failing(), start, tasks, None)
 
 
+def test_a_failing_decision_in_an_evaluation_also_names_its_sequence(env):
+    """What a re-run of one failing decision needs: map, sequence, policy and task."""
+    tasks = ev.sequence_setup(CFG, env, 3)[1]
+    task = re.escape(str(tasks[2]))
+    want = rf"^environment 20000, sequence 3: policy failing, task index 2 \({task}\): "
+    with pytest.raises(AntplanError, match=want):
+        ev.run_policies(CFG, env, 3, {"failing": Failing()})
+
+
 def test_decision_times_lie_within_the_wall_time(env):
     import time
 

@@ -424,7 +424,7 @@ def write_manifest(
 
 
 def _local(n: int) -> str:
-    return f"{n} local worker{'s' if n != 1 else ''}"
+    return plural(n, "local worker")
 
 
 def label_jobs(folder: Path, cfg: DatagenConfig, seeds: Iterable[int]) -> list[LabelJob]:
@@ -483,8 +483,8 @@ def run_datagen(
     todo, digests = scan_shards(folder, cfg, force=force)
     where = f"scheduler {scheduler}" if scheduler else _local(local_workers(workers, len(todo)))
     log.info(
-        "%d environments x %d %s states, planner %s; %d shards already done, %s",
-        len(cfg.seeds),
+        "%s x %d %s states, planner %s; %d shards already done, %s",
+        plural(len(cfg.seeds), "environment"),
         cfg.states,
         cfg.state_source,
         cfg.backend,

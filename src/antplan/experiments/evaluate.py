@@ -356,9 +356,17 @@ def _prepare(env: Env, policy, start: State, prep_rng, prep_cache: dict | None):
 
 
 def run_sequence(
-    env: Env, policy, start: State, tasks: list[Task], prep_rng, prep_cache: dict | None = None
+    env: Env,
+    policy,
+    start: State,
+    tasks: list[Task],
+    prep_rng,
+    prep_cache: dict | None = None,
+    sequence: int | None = None,
 ) -> SequenceRun:
-    """Prepare (if the policy does), then solve the tasks in order, validating every plan."""
+    """Prepare (if the policy does), then solve the tasks in order, validating every plan; an
+    error names the environment, ``sequence`` (its index, when given), policy and task."""
+    at = f"environment {env.seed}" + (f", sequence {sequence}" if sequence is not None else "")
     state, prep, prep_s = start, None, 0.0
     if policy.prepare is not None:
         prep, prep_s = _prepare(env, policy, start, prep_rng, prep_cache)
@@ -369,14 +377,13 @@ def run_sequence(
         try:
             d = policy(env, state, task)
         except AntplanError as exc:  # name the decision: which map, policy and task failed
-            where = f"environment {env.seed}: policy {policy.name}, task index {index} ({task})"
-            raise AntplanError(f"{where}: {exc}") from None
+            msg = f"{at}: policy {policy.name}, task index {index} ({task}): {exc}"
+            raise AntplanError(msg) from None
         seconds.append(time.perf_counter() - t0)
         trace = validate(env, state, d.actions, task.goal())
         if trace.cost != d.cost or trace.end != d.end_state:
             raise AntplanError(
-                f"environment {env.seed}: policy {policy.name} reported cost {d.cost}, "
-                f"its plan costs {trace.cost}"
+                f"{at}: policy {policy.name} reported cost {d.cost}, its plan costs {trace.cost}"
             )
         decisions.append(d)
         state = env.settle(d.end_state)  # what happens between tasks (restaurant: consumption)
@@ -397,7 +404,7 @@ def run_policies(cfg: ExperimentConfig, env: Env, sequence: int, policies: dict[
     out = {}
     for name, policy in policies.items():
         prep_rng = sequence_streams(cfg, env.seed, sequence)[2]
-        out[name] = run_sequence(env, policy, start, tasks, prep_rng, cache)
+        out[name] = run_sequence(env, policy, start, tasks, prep_rng, cache, sequence)
     return out
 
 
@@ -730,16 +737,14 @@ def run_evaluation(
     todo = prepare_results_folder(folder, cfg, force=force)
     n_workers = 1 if scheduler else local_workers(workers, len(todo))
     log.info(
-        "%d environments x %d sequences x %d tasks, planners %s; %d done, %d to run on %s",
-        len(cfg.seeds),
+        "%s x %d sequences x %d tasks, planners %s; %d done, %d to run on %s",
+        plural(len(cfg.seeds), "environment"),
         cfg.sequences,
         cfg.length,
         ",".join(cfg.policies),
         len(cfg.seeds) - len(todo),
         len(todo),
-        f"scheduler {scheduler}"
-        if scheduler
-        else f"{n_workers} local worker{'s' if n_workers != 1 else ''}",
+        f"scheduler {scheduler}" if scheduler else plural(n_workers, "local worker"),
     )
     threads = 1 if (scheduler or n_workers > 1) else None
     jobs = [EvalJob(str(folder.resolve()), s, cfg.to_json(), threads) for s in todo]
