@@ -88,6 +88,11 @@ def _verdicts() -> dict[str, dict[str, int | None]]:
     }
 
 
+def _all_verdicts() -> dict[str, int | None]:
+    """Every mutant's exit code (None: not run yet), over all mutated files."""
+    return {k: c for codes in _verdicts().values() for k, c in codes.items()}
+
+
 def sample(names, n: int, seed: int) -> set[str]:
     """The ``n`` mutants of ``names`` ranked first by sha256(seed:name): a simple random sample,
     the same for the same seed whatever else is mutated, and nested (``n`` within ``n + k``)."""
@@ -201,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
         if not MUTANTS.is_dir():  # a fresh clone: make the mutants first, then sample them
             _generate(args.max_children)
             return subprocess.run([sys.executable, __file__, *argv], check=False).returncode
-        verdicts = {k: c for codes in _verdicts().values() for k, c in codes.items()}
+        verdicts = _all_verdicts()
         only = sample(verdicts, args.sample, args.seed)
         # what the sample still needs (a named mutant is always re-run); none left: count only.
         # --again: its survivors too (exit 0; 33: no tests), judged by the tests written since
@@ -213,17 +218,7 @@ def main(argv: list[str] | None = None) -> int:
         if reset and not os.environ.get("ANTPLAN_MUTATION_RERUN"):
             # mutmut resets verdicts when tests changed only after it was told what to run
             print(f"mutation: {len(reset)} mutants of the sample were reset; testing them now")
-            again = [
-                sys.executable,
-                __file__,
-                "--sample",
-                str(args.sample),
-                "--seed",
-                str(args.seed),
-            ]
-            again += ["--out", str(args.out)]
-            if args.max_children:
-                again += ["--max-children", str(args.max_children)]
+            again = [sys.executable, __file__, *(a for a in argv if a != "--again")]
             env = {**os.environ, "ANTPLAN_MUTATION_RERUN": "1"}
             return subprocess.run(again, env=env, check=False).returncode
     score(args.out, only)
@@ -265,7 +260,7 @@ def _run_mutmut(names: list[str], max_children: int | None, only: set[str] | Non
     if only is None:
         return []
     named = set(names)
-    verdicts = {k: c for codes in _verdicts().values() for k, c in codes.items()}
+    verdicts = _all_verdicts()
     return sorted(k for k in only if verdicts[k] is None and k not in named)
 
 

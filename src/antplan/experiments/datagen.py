@@ -423,10 +423,6 @@ def write_manifest(
     return data
 
 
-def _local(n: int) -> str:
-    return plural(n, "local worker")
-
-
 def label_jobs(folder: Path, cfg: DatagenConfig, seeds: Iterable[int]) -> list[LabelJob]:
     """One :class:`LabelJob` per seed (absolute folder: workers may run elsewhere)."""
     world, meta = cfg.world.to_json(), cfg.shard_meta()
@@ -481,7 +477,11 @@ def run_datagen(
         log.warning("%s", warning)
     prepare_data_folder(folder)
     todo, digests = scan_shards(folder, cfg, force=force)
-    where = f"scheduler {scheduler}" if scheduler else _local(local_workers(workers, len(todo)))
+    where = (
+        f"scheduler {scheduler}"
+        if scheduler
+        else plural(local_workers(workers, len(todo)), "local worker")
+    )
     log.info(
         "%s x %d %s states, planner %s; %d shards already done, %s",
         plural(len(cfg.seeds), "environment"),

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from antplan.anticipation.planners import POLICY_NAMES
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, plural
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
 from antplan.domains import DEFAULT_DOMAIN, get_domain
 
@@ -471,8 +471,8 @@ def oracle_sentence(frac: dict[str, Any]) -> str:
     pct = "n/a" if f is None or not np.isfinite(f) else f"{100 * f:.0f} %"
     ival = _ival(*(None if x is None else 100 * x for x in (frac["lo"], frac["hi"])), digits=0)
     return (
-        f"Fraction of oracle-ap's improvement that ap achieves (on the {frac['environments']} "
-        f"environment{'s' if frac['environments'] != 1 else ''}, {frac['sequences']} sequences "
+        "Fraction of oracle-ap's improvement that ap achieves (on the "
+        f"{plural(frac['environments'], 'environment')}, {frac['sequences']} sequences "
         f"where the oracle ran): {pct}"
         f"{f' (95 % CI {ival})' if ival else ''}; avg cost per task there: myopic "
         f"{frac['myopic']:.1f}, ap {frac['ap']:.1f}, oracle-ap {frac['oracle_ap']:.1f}."
