@@ -1,5 +1,6 @@
 // The restaurant's exact planner: A* over macro steps "(move to container C if needed) + one
-// non-move action at C", with an admissible heuristic and provably safe pruning.
+// non-move action at C", with an admissible heuristic and provably safe pruning, bounded by
+// the memory and time it may use (Limits), never by a node count.
 //
 // Macro steps. Every non-move action needs the robot at one container; goals never mention the
 // robot and move costs are metric-closed, so consecutive moves of an optimal plan merge into one
@@ -18,16 +19,31 @@
 //    has-coffee, dirty(cup/mug) or machine-dry;
 //  * apply-spread / make-fruit-bowl only add the transient and dirt: pruned unless the goal has
 //    spread-applied (resp. in-bowl or dirty(bowl1)) or dirty(knife1);
-//  * an object that is not held, in no goal atom, not on a container the goal wants clear and
-//    has no role in an allowed recipe (a jar when fill/refill is allowed; any fillable when the
-//    tank must get water; any cup/mug under machine-dry; the grinds when make-coffee is allowed;
-//    the ingredients and the knife of an allowed recipe) is never touched: its own actions change
-//    only its own facts, and the tank (pour: more water, which is read only when make-coffee is
-//    allowed, and then every fillable is kept; make-coffee of it: a drier tank, kept when
-//    machine-dry is asked); while it would be held only hand-independent actions can run.
+//  * a *free* object (in no goal atom and with no role in an allowed recipe: a jar when
+//    fill/refill is allowed; any fillable when the tank must get water; any cup/mug under
+//    machine-dry; the grinds when make-coffee is allowed; the ingredients and the knife of an
+//    allowed recipe) has no action but pick and place, and is picked only from a container the
+//    goal wants clear. Its other actions change only its own facts and the tank (pour: more
+//    water, read only when make-coffee is allowed, and then every fillable has a role;
+//    make-coffee of it: a drier tank, and under machine-dry every cup/mug has a role). Drop
+//    every pick of it from a container the goal does not want clear, together with everything
+//    it does until its next place: in between the robot held it, so only moves and
+//    hand-independent actions ran, and they still do; it now stays where it was, which the goal
+//    allows (the first such pick is from its start, or from where an earlier kept place left it
+//    on a container not wanted clear). So once a free object stands on a container not wanted
+//    clear it is never touched again: the search marks it kGone and forgets where it is.
+//  * a free object picked from the only container the goal wants clear is not placed back
+//    there: drop that pick and place (as above, it stays where it was). The object held at the
+//    start is exempt (it was not picked by the plan).
+//  * free objects on the same container are interchangeable (renaming two of them maps plans to
+//    plans of the same cost that meet the goal: only their own facts differ, and no goal atom or
+//    allowed action reads them), so of those only the lowest-indexed one is picked.
 //
 // Heuristic h(s) = sum over kept objects o of T_o(local state of o)
-//                + 150 * P + acquisitions + 100 * recipes + approach.
+//                + 150 * P + acquisitions + 100 * recipes + max(approach, entries).
+// Kept objects: the objects with a role, the held one, and the free ones on a container the goal
+// wants clear; the others never move in the pruned search, which still holds an optimal plan
+// from every state, so a bound on its cheapest plan is a bound on the optimal cost.
 //  * T_o: the exact cost, by a backward Dijkstra over the 896 local states (position, held,
 //    dirty, water, coffee, sandwich, fruit) of o alone, of o's own remaining actions with moves
 //    free except while o is held (carry moves cost d). Every real action is charged to one
@@ -46,12 +62,33 @@
 //  * recipes: max(#needed among {spread, fruit bowl}, [knife must get dirty]) times 100.
 //  * approach: with the hand free and the goal unmet, the first non-move action acts on a kept
 //    object where it stands, reached by empty-handed travel: min over them of d(robot, .).
+//  * entries: empty-handed arrivals. A *departure* from container X is the robot leaving X
+//    holding an object that stood on X during that visit (a maximal stay at X); a visit has at
+//    most one, since the robot holds one object. Let L_X be the kept objects on X that must
+//    depart (their local goal is unreachable without a carry move away from X: LocalTable.stay).
+//    A visit to X is the current one (I_X = [robot at X]), or begins with an empty-handed
+//    arrival (E_X of them) or a carried one; a carried arrival's visit can have a departure only
+//    after placing the object it brought, and if that object then leaves again, that is one more
+//    departure to serve. Counting departures against visits, E_X >= L_X - I_X - A_X - B_X, where
+//    A_X counts the kept objects not on X now that may end on X (their goal container, or any
+//    container not wanted clear when the goal does not place them) and B_X the objects of L_X
+//    that may end on X (they leave and come back). Each empty-handed arrival at X is a move into
+//    X from elsewhere, at least enter[X] = min over places Y != X of d(Y, X); arrivals at
+//    different containers are different moves, and no empty-handed move is in any T_o. So
+//    entries = sum over X of enter[X] * max(0, E_X bound), and the empty-handed travel is at
+//    least max(approach, entries) (the approach may be one of those arrivals).
 // All terms count disjoint parts of the plan's cost, so h is admissible; h = -1 marks states from
 // which a local goal is unreachable (e.g. coffee never leaves a cup) or the tank cannot be dried.
 // h need not be consistent: a node whose g improves is reopened.
+//
+// Limits. The search stops with kMemoryLimit before its node store, open list and hash table
+// together would exceed Limits::max_bytes (counting a growing array's old and new copies), and
+// with kTimeLimit after Limits::max_seconds (checked every 256 expansions); costs are int64
+// throughout (move costs up to 2^32, so no sum of a plan's costs can overflow).
 #include "restaurant.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -65,8 +102,8 @@ namespace antplan::restaurant {
 namespace {
 
 constexpr int64_t kInf = std::numeric_limits<int64_t>::max() / 4;
-constexpr int32_t kTabInf = std::numeric_limits<int32_t>::max();
 constexpr int kLocal = kPlaces * 2 * 8 * 4;  // 896 local states
+constexpr int kPerPlace = kLocal / kPlaces;  // local states per position
 constexpr int64_t kPick = 100, kPlace = 100, kFill = 1000, kRefill = 50, kPour = 200,
                   kDrain = 50, kCoffee = 50, kWash = 200, kRecipe = 100;
 
@@ -146,18 +183,16 @@ void local_successors(const Problem& p, int o, const LocalGoal& g, int pos, int 
   }
 }
 
-std::shared_ptr<const Table> build_table(const Problem& p, int o, const LocalGoal& g) {
-  // Reverse edges in one flat array (CSR by target): the tables are built on the Python
-  // thread that compiles a goal, so this is latency the caller sees.
-  struct Edge {
-    int from, to;
-    int64_t c;
-  };
-  std::vector<Edge> edges;
+struct LocalEdge {
+  int from, to;
+  int64_t c;
+};
+
+//! Every local edge, and the goal states as the Dijkstra's sources.
+std::vector<LocalEdge> local_edges(const Problem& p, int o, const LocalGoal& g,
+                                   std::vector<int>& goals) {
+  std::vector<LocalEdge> edges;
   edges.reserve(kLocal * 16);
-  std::vector<int64_t> dist(kLocal, kInf);
-  using QE = std::pair<int64_t, int>;
-  std::vector<QE> heap;
   for (int pos = 0; pos < kPlaces; ++pos)
     for (int held = 0; held < 2; ++held) {
       if (pos == kStart && !held) continue;
@@ -166,38 +201,62 @@ std::shared_ptr<const Table> build_table(const Problem& p, int o, const LocalGoa
                   f = bits & 1;
         const int u = local_index(pos, held, d, w, k, s, f);
         local_successors(p, o, g, pos, held, d, w, k, s, f,
-                         [&](int v, int64_t c) { edges.push_back(Edge{u, v, c}); });
-        if (local_goal_met(g, pos, held, d, w, k, s, f)) {
-          dist[size_t(u)] = 0;
-          heap.emplace_back(0, u);
-        }
+                         [&](int v, int64_t c) { edges.push_back(LocalEdge{u, v, c}); });
+        if (local_goal_met(g, pos, held, d, w, k, s, f)) goals.push_back(u);
       }
     }
+  return edges;
+}
+
+std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const LocalGoal& g) {
+  // Reverse edges in one flat array (CSR by target): the tables are built on the Python
+  // thread that compiles a goal, so this is latency the caller sees.
+  std::vector<int> goals;
+  const std::vector<LocalEdge> edges = local_edges(p, o, g, goals);
   std::vector<int> start(kLocal + 1, 0);
-  for (const Edge& e : edges) ++start[size_t(e.to) + 1];
+  for (const LocalEdge& e : edges) ++start[size_t(e.to) + 1];
   for (int i = 0; i < kLocal; ++i) start[size_t(i) + 1] += start[size_t(i)];
   std::vector<std::pair<int, int64_t>> rev(edges.size());
   {
     std::vector<int> fill(start.begin(), start.end() - 1);
-    for (const Edge& e : edges) rev[size_t(fill[size_t(e.to)]++)] = {e.from, e.c};
+    for (const LocalEdge& e : edges) rev[size_t(fill[size_t(e.to)]++)] = {e.from, e.c};
   }
-  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q(std::greater<QE>(),
-                                                                std::move(heap));
+  auto t = std::make_shared<LocalTable>();
+  t->cost.assign(kLocal, kInf);
+  t->stay.assign(kLocal, 0);
+  using QE = std::pair<int64_t, int>;
+  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q;
+  std::vector<int> stack;
+  for (int u : goals) {
+    t->cost[size_t(u)] = 0;
+    q.emplace(0, u);
+    t->stay[size_t(u)] = 1;
+    stack.push_back(u);
+  }
   while (!q.empty()) {
     const auto [du, u] = q.top();
     q.pop();
-    if (du > dist[size_t(u)]) continue;
+    if (du > t->cost[size_t(u)]) continue;
     for (int i = start[size_t(u)]; i < start[size_t(u) + 1]; ++i) {
       const auto [v, c] = rev[size_t(i)];
-      if (du + c < dist[size_t(v)]) {
-        dist[size_t(v)] = du + c;
+      if (du + c < t->cost[size_t(v)]) {
+        t->cost[size_t(v)] = du + c;
         q.emplace(du + c, v);
       }
     }
   }
-  auto t = std::make_shared<Table>(kLocal);
-  for (int i = 0; i < kLocal; ++i)
-    (*t)[size_t(i)] = dist[size_t(i)] >= kTabInf ? kTabInf : int32_t(dist[size_t(i)]);
+  // stay: the goal reachable by edges that keep the position (no carry move).
+  while (!stack.empty()) {
+    const int u = stack.back();
+    stack.pop_back();
+    for (int i = start[size_t(u)]; i < start[size_t(u) + 1]; ++i) {
+      const int v = rev[size_t(i)].first;
+      if (v / kPerPlace == u / kPerPlace && !t->stay[size_t(v)]) {
+        t->stay[size_t(v)] = 1;
+        stack.push_back(v);
+      }
+    }
+  }
   return t;
 }
 
@@ -207,7 +266,7 @@ std::shared_ptr<const Table> build_table(const Problem& p, int o, const LocalGoa
 // most of them).
 struct TableCache {
   std::mutex mu;
-  std::map<uint64_t, std::shared_ptr<const Table>> tables;
+  std::map<uint64_t, std::shared_ptr<const LocalTable>> tables;
 };
 
 // -- problem and goal ---------------------------------------------------------------------------
@@ -228,10 +287,15 @@ Problem::Problem(const int64_t* cost) : cache(std::make_shared<TableCache>()) {
         if (d[a][c] > d[a][b] + d[b][c])
           throw std::invalid_argument("move costs must be metric (triangle inequality)");
     }
+  for (int x = 0; x < kContainers; ++x) {
+    enter[x] = kInf;
+    for (int y = 0; y < kPlaces; ++y)
+      if (y != x) enter[x] = std::min(enter[x], d[y][x]);
+  }
 }
 
 namespace {
-std::shared_ptr<const Table> table_for(const Problem& p, int o, const LocalGoal& g) {
+std::shared_ptr<const LocalTable> table_for(const Problem& p, int o, const LocalGoal& g) {
   const uint64_t key = g.key(o);
   std::lock_guard<std::mutex> lock(p.cache->mu);
   auto it = p.cache->tables.find(key);
@@ -239,6 +303,30 @@ std::shared_ptr<const Table> table_for(const Problem& p, int o, const LocalGoal&
   auto t = build_table(p, o, g);
   p.cache->tables.emplace(key, t);
   return t;
+}
+
+//! Object o's local goal under the goal spec (the top comment's "local goals").
+LocalGoal local_goal(const CompiledGoal& cg, int o) {
+  const GoalSpec& sp = cg.spec;
+  LocalGoal g;
+  g.at = sp.at[size_t(o)];
+  g.hand_free = sp.hand_free;
+  if (has(sp.clean, o)) g.want_d = 0;
+  if (has(sp.dirty, o)) g.want_d = has(sp.clean, o) ? 2 : 1;  // 2: never met
+  if (has(sp.water, o)) g.want_w = 1;
+  if (has(sp.coffee, o)) g.want_k = 1;
+  if (has(sp.empty, o)) {
+    g.want_w = g.want_w == 1 ? 2 : 0;
+    g.want_k = g.want_k == 1 ? 2 : 0;
+  }
+  g.want_s = sp.sandwich && (o == BREAD || o == SPREAD || o == KNIFE);
+  g.want_f = sp.fruit && (o == APPLE || o == BOWL || o == KNIFE);
+  g.not_at = sp.clear;
+  g.fill = cg.allow_fill;
+  g.coffee = cg.allow_coffee;
+  g.spread = cg.allow_spread;
+  g.fruit = cg.allow_fruit;
+  return g;
 }
 }  // namespace
 
@@ -261,32 +349,19 @@ CompiledGoal::CompiledGoal(const Problem& p, const GoalSpec& sp) : spec(sp) {
   if (allow_fruit) c |= 1u << APPLE | 1u << BOWL | 1u << KNIFE;
   candidates = uint16_t(c);
   coffee_ok = uint16_t(kDrinkware & ~sp.empty & ~sp.water);
+  const unsigned open_end = ((1u << kContainers) - 1) & ~unsigned(sp.clear);
   for (int o = 0; o < kObjects; ++o) {
-    LocalGoal g;
-    g.at = sp.at[size_t(o)];
-    g.hand_free = sp.hand_free;
-    if (has(sp.clean, o)) g.want_d = 0;
-    if (has(sp.dirty, o)) g.want_d = has(sp.clean, o) ? 2 : 1;  // 2: never met
-    if (has(sp.water, o)) g.want_w = 1;
-    if (has(sp.coffee, o)) g.want_k = 1;
-    if (has(sp.empty, o)) {
-      g.want_w = g.want_w == 1 ? 2 : 0;
-      g.want_k = g.want_k == 1 ? 2 : 0;
-    }
-    g.want_s = sp.sandwich && (o == BREAD || o == SPREAD || o == KNIFE);
-    g.want_f = sp.fruit && (o == APPLE || o == BOWL || o == KNIFE);
-    g.not_at = sp.clear;
-    g.fill = allow_fill;
-    g.coffee = allow_coffee;
-    g.spread = allow_spread;
-    g.fruit = allow_fruit;
+    const int at = sp.at[size_t(o)];
+    end_ok[o] = uint16_t(at >= 0 ? 1u << at : open_end);
+    LocalGoal g = local_goal(*this, o);
     if (g.want_d == 2 || g.want_w == 2 || g.want_k == 2) impossible = true;
     if (g.at >= 0 && has(sp.clear, g.at)) impossible = true;
     if (impossible) continue;
     for (int v = 0; v < (o == GRINDS ? 2 : 1); ++v) {
       g.want_cm = v == 1;
       tables[o][v] = table_for(p, o, g);
-      raw[o][v] = tables[o][v]->data();
+      raw[o][v] = tables[o][v]->cost.data();
+      stay[o][v] = tables[o][v]->stay.data();
     }
   }
 }
@@ -336,8 +411,10 @@ bool satisfies(const CompiledGoal& cg, const State& s) {
   if ((g.empty & (s.water | s.coffee)) || (g.clean & s.dirty)) return false;
   if ((g.sandwich && !s.sandwich) || (g.fruit && !s.fruit)) return false;
   if (g.clear)
-    for (int o = 0; o < kObjects; ++o)
-      if (s.where[size_t(o)] >= 0 && has(g.clear, s.where[size_t(o)])) return false;
+    for (int o = 0; o < kObjects; ++o) {
+      const int w = s.where[size_t(o)];
+      if (w >= 0 && w < kContainers && has(g.clear, w)) return false;
+    }
   return g.machine < 0 || (g.machine == 1) == s.machine_water;
 }
 
@@ -346,14 +423,61 @@ namespace {
 struct Search {
   const Problem& p;
   const CompiledGoal& g;
-  unsigned keep;  // objects the search may touch
+  unsigned free_;          // objects with no role (top comment)
+  int start_free = -1;     // the free object held at the start, if any
+  int only_clear = -1;     // the container the goal wants clear, if it is just one
 
   Search(const Problem& p_, const CompiledGoal& g_, const State& s0) : p(p_), g(g_) {
+    free_ = kAllObjects & ~unsigned(g.candidates);
+    if (s0.held >= 0 && has(free_, s0.held)) start_free = s0.held;
+    if (popcount(g.spec.clear) == 1) only_clear = __builtin_ctz(g.spec.clear);
+  }
+
+  bool on_clear(int w) const { return w >= 0 && w < kContainers && has(g.spec.clear, w); }
+
+  //! The objects the search may touch in s: those with a role, the held one, and the free
+  //! ones on a container the goal wants clear.
+  unsigned keep(const State& s) const {
     unsigned k = g.candidates;
-    if (s0.held >= 0) k |= 1u << s0.held;
-    for (int o = 0; o < kObjects; ++o)
-      if (s0.where[size_t(o)] >= 0 && has(g.spec.clear, s0.where[size_t(o)])) k |= 1u << o;
-    keep = k;
+    if (s.held >= 0) k |= 1u << s.held;
+    if (g.spec.clear)
+      for (unsigned rest = free_ & ~k; rest; rest &= rest - 1) {
+        const int o = __builtin_ctz(rest);
+        if (on_clear(s.where[size_t(o)])) k |= 1u << o;
+      }
+    return k;
+  }
+
+  //! The state with every free object off the wanted-clear containers marked kGone.
+  State canonical(State s) const {
+    for (unsigned rest = free_; rest; rest &= rest - 1) {
+      const int o = __builtin_ctz(rest);
+      const int w = s.where[size_t(o)];
+      if (w >= 0 && !on_clear(w)) s.where[size_t(o)] = kGone;
+    }
+    return s;
+  }
+
+  //! The empty-handed arrivals' bound of the top comment ("entries").
+  int64_t entries(const State& s, unsigned keep_mask, unsigned depart) const {
+    int leave[kContainers] = {};
+    unsigned places = 0;
+    for (unsigned rest = depart; rest; rest &= rest - 1) {
+      const int w = s.where[size_t(__builtin_ctz(rest))];
+      ++leave[w];
+      places |= 1u << w;
+    }
+    int64_t total = 0;
+    for (; places; places &= places - 1) {
+      const int x = __builtin_ctz(places);
+      int n = leave[x] - (s.robot == x);
+      for (unsigned rest = keep_mask; rest && n > 0; rest &= rest - 1) {
+        const int o = __builtin_ctz(rest);
+        if (has(g.end_ok[o], x) && (s.where[size_t(o)] != x || has(depart, o))) --n;
+      }
+      if (n > 0) total += n * p.enter[x];
+    }
+    return total;
   }
 
   //! h(s) (top comment) or -1 for a dead end.
@@ -361,24 +485,28 @@ struct Search {
     if (g.impossible) return -1;
     const GoalSpec& sp = g.spec;
     const unsigned dw_need = (sp.coffee & ~s.coffee) | (sp.dirty & kDrinkware & ~s.dirty);
+    const unsigned kept = keep(s);
     int m = popcount(dw_need);
     if (sp.machine == 0 && s.machine_water && m == 0) {
-      if (!(g.coffee_ok & keep & ~s.coffee)) return -1;
+      if (!(g.coffee_ok & kept & ~s.coffee)) return -1;
       m = 1;
     }
     const int v = g.allow_coffee && m > 0 ? 1 : 0;
     int64_t sum = 0;
-    for (unsigned rest = keep; rest; rest &= rest - 1) {
+    unsigned depart = 0;
+    for (unsigned rest = kept; rest; rest &= rest - 1) {
       const int o = __builtin_ctz(rest);
       const int w = s.where[size_t(o)];
       const int held = w < 0;
       const int pos = held ? s.robot : w;
       const int k = o == GRINDS ? 0 : has(s.coffee, o);
-      const int t = int(g.table(o, o == GRINDS ? v : 0,
-                                 local_index(pos, held, has(s.dirty, o), has(s.water, o), k,
-                                             s.sandwich, s.fruit)));
-      if (t == kTabInf) return -1;
+      const int vo = o == GRINDS ? v : 0;
+      const int local =
+          local_index(pos, held, has(s.dirty, o), has(s.water, o), k, s.sandwich, s.fruit);
+      const int64_t t = g.table(o, vo, local);
+      if (t >= kInf) return -1;
       sum += t;
+      if (!held && !g.stay[o][vo][local]) depart |= 1u << o;
     }
     const int pours = std::max(0, m + (sp.machine == 1) - int(s.machine_water));
     sum += 150 * int64_t(pours);
@@ -389,36 +517,48 @@ struct Search {
     const int need_f = (sp.fruit && !s.fruit) || (has(sp.dirty, BOWL) && !has(s.dirty, BOWL));
     const int need_k = has(sp.dirty, KNIFE) && !has(s.dirty, KNIFE);
     sum += kRecipe * std::max(need_s + need_f, need_k);
+    int64_t approach = 0;
     if (s.held < 0 && !satisfies(g, s)) {
-      int64_t best = kInf;
-      for (unsigned rest = keep; rest; rest &= rest - 1) {
-        const int o = __builtin_ctz(rest);
-        best = std::min(best, p.d[s.robot][s.where[size_t(o)]]);
-      }
-      if (best >= kInf) return -1;
-      sum += best;
+      approach = kInf;
+      for (unsigned rest = kept; rest; rest &= rest - 1)
+        approach = std::min(approach, p.d[s.robot][s.where[size_t(__builtin_ctz(rest))]]);
+      if (approach >= kInf) return -1;
     }
-    return sum;
+    return sum + std::max(approach, entries(s, kept, depart));
   }
 
   //! Calls out(container, step, action cost, successor) for every macro step from s.
   template <class F>
   void successors(const State& s, F&& out) const {
     const int h = s.held;
-    const unsigned kept = keep;
+    const unsigned kept = keep(s);
+    const unsigned roles = g.candidates;
     for (int c = 0; c < kContainers; ++c) {
       auto emit = [&](Op op, int a, int b, int cc, int64_t cost, const State& t) {
         out(c, Step{int8_t(op), int8_t(a), int8_t(b), int8_t(cc)}, cost, t);
       };
       if (h < 0) {
+        unsigned here = 0;
         for (unsigned rest = kept; rest; rest &= rest - 1) {
           const int o = __builtin_ctz(rest);
-          if (s.where[size_t(o)] != c) continue;
+          if (s.where[size_t(o)] == c) here |= 1u << o;
+        }
+        if (here & free_) here = (here & roles) | (here & free_ & (0u - (here & free_)));
+        for (; here; here &= here - 1) {
+          const int o = __builtin_ctz(here);
           State t = s;
           t.where[size_t(o)] = -1;
           t.held = int8_t(o);
           t.robot = int8_t(c);
           emit(PICK, o, c, 0, kPick, t);
+        }
+      } else if (has(free_, h)) {
+        if (c != only_clear || h == start_free) {
+          State t = s;
+          t.where[size_t(h)] = on_clear(c) ? int8_t(c) : kGone;
+          t.held = -1;
+          t.robot = int8_t(c);
+          emit(PLACE, h, c, 0, kPlace, t);
         }
       } else {
         State t = s;
@@ -428,28 +568,36 @@ struct Search {
         emit(PLACE, h, c, 0, kPlace, t);
         held_actions(s, c, emit);
       }
-      if (c == DISHWASHER)
-        for (unsigned rest = kept & kWashable & s.dirty; rest; rest &= rest - 1) {
-          const int o = __builtin_ctz(rest);
-          if (s.where[size_t(o)] != c) continue;
-          State t = s;
-          t.dirty = uint16_t(t.dirty & ~(1u << o));
-          t.robot = int8_t(c);
-          emit(WASH, o, 0, 0, kWash, t);
-        }
-      if (c == COFFEE_MACHINE && g.allow_coffee && s.machine_water &&
-          s.where[GRINDS] == COFFEE_MACHINE)
-        for (unsigned rest = kept & kDrinkware & ~s.dirty & ~s.water & ~s.coffee; rest;
-             rest &= rest - 1) {
-          const int o = __builtin_ctz(rest);
-          if (s.where[size_t(o)] != c) continue;
-          State t = s;
-          t.coffee = uint16_t(t.coffee | 1u << o);
-          t.dirty = uint16_t(t.dirty | 1u << o);
-          t.machine_water = false;
-          t.robot = int8_t(c);
-          emit(MAKE_COFFEE, o, 0, 0, kCoffee, t);
-        }
+      if (c == DISHWASHER) washes(s, roles, emit);
+      if (c == COFFEE_MACHINE) coffees(s, roles, emit);
+    }
+  }
+
+  template <class E>
+  void washes(const State& s, unsigned roles, E& emit) const {
+    for (unsigned rest = roles & kWashable & s.dirty; rest; rest &= rest - 1) {
+      const int o = __builtin_ctz(rest);
+      if (s.where[size_t(o)] != DISHWASHER) continue;
+      State t = s;
+      t.dirty = uint16_t(t.dirty & ~(1u << o));
+      t.robot = int8_t(DISHWASHER);
+      emit(WASH, o, 0, 0, kWash, t);
+    }
+  }
+
+  template <class E>
+  void coffees(const State& s, unsigned roles, E& emit) const {
+    if (!g.allow_coffee || !s.machine_water || s.where[GRINDS] != COFFEE_MACHINE) return;
+    for (unsigned rest = roles & kDrinkware & ~s.dirty & ~s.water & ~s.coffee; rest;
+         rest &= rest - 1) {
+      const int o = __builtin_ctz(rest);
+      if (s.where[size_t(o)] != COFFEE_MACHINE) continue;
+      State t = s;
+      t.coffee = uint16_t(t.coffee | 1u << o);
+      t.dirty = uint16_t(t.dirty | 1u << o);
+      t.machine_water = false;
+      t.robot = int8_t(COFFEE_MACHINE);
+      emit(MAKE_COFFEE, o, 0, 0, kCoffee, t);
     }
   }
 
@@ -462,7 +610,7 @@ struct Search {
     if (g.allow_fill && fillable) {
       t.water = uint16_t(s.water | 1u << h);
       if (c == FOUNTAIN) emit(FILL, h, 0, 0, kFill, t);
-      for (unsigned rest = keep & kJars & s.water; rest; rest &= rest - 1) {
+      for (unsigned rest = g.candidates & kJars & s.water; rest; rest &= rest - 1) {
         const int j = __builtin_ctz(rest);
         if (s.where[size_t(j)] == c) emit(REFILL, h, j, c, kRefill, t);
       }
@@ -547,15 +695,46 @@ struct Node {
 struct Entry {
   int64_t f, g;
   int32_t node;
-  bool operator<(const Entry& o) const { return f != o.f ? f > o.f : g < o.g; }
 };
+
+// The open list's order: least f, then greatest g (deeper first), as a max-heap comparator.
+inline bool worse(const Entry& x, const Entry& y) { return x.f != y.f ? x.f > y.f : x.g < y.g; }
+
+//! The byte budget of one search: growing an array counts its old and new copies.
+class Budget {
+ public:
+  explicit Budget(int64_t max_bytes) : max_(max_bytes) {}
+  //! Whether an array of `old_bytes` may grow to `new_bytes`; if so, records it.
+  bool grow(int64_t old_bytes, int64_t new_bytes) {
+    if (used_ + new_bytes > max_) return false;
+    used_ += new_bytes - old_bytes;
+    peak_ = std::max(peak_, used_ + old_bytes);
+    return true;
+  }
+  int64_t peak() const { return std::max(peak_, used_); }
+
+ private:
+  int64_t max_, used_ = 0, peak_ = 0;
+};
+
+//! Appends to v unless growing it would exceed the budget.
+template <class T>
+bool push(std::vector<T>& v, const T& x, Budget& budget) {
+  if (v.size() == v.capacity()) {
+    const size_t cap = std::max<size_t>(64, v.capacity() * 2);
+    if (!budget.grow(int64_t(v.capacity() * sizeof(T)), int64_t(cap * sizeof(T)))) return false;
+    v.reserve(cap);
+  }
+  v.push_back(x);
+  return true;
+}
 
 class NodeTable {
  public:
-  NodeTable() : slots_(512, -1) {}
-  //! The node index stored for key, or -1; with insert, stores `fresh` where absent.
-  int32_t find(const std::vector<Node>& nodes, const Key& k, int32_t fresh) {
-    if (size_t(count_ + 1) * 2 > slots_.size()) grow(nodes);
+  //! The node index stored for key, or -1; with fresh >= 0, stores it where absent.
+  //! Returns -2 if the table would have to grow beyond the budget.
+  int32_t find(const std::vector<Node>& nodes, const Key& k, int32_t fresh, Budget& budget) {
+    if (size_t(count_ + 1) * 2 > slots_.size() && !grow(nodes, budget)) return -2;
     size_t i = mix(k.a ^ mix(k.b)) & (slots_.size() - 1);
     while (slots_[i] >= 0) {
       if (nodes[size_t(slots_[i])].key == k) return slots_[i];
@@ -566,16 +745,19 @@ class NodeTable {
   }
 
  private:
-  void grow(const std::vector<Node>& nodes) {
-    std::vector<int32_t> old(slots_.size() * 2, -1);
+  bool grow(const std::vector<Node>& nodes, Budget& budget) {
+    const size_t n = std::max<size_t>(512, slots_.size() * 2);
+    if (!budget.grow(int64_t(slots_.size() * 4), int64_t(n * 4))) return false;
+    std::vector<int32_t> old(n, -1);
     old.swap(slots_);
-    for (int32_t n : old) {
-      if (n < 0) continue;
-      const Key& k = nodes[size_t(n)].key;
+    for (int32_t j : old) {
+      if (j < 0) continue;
+      const Key& k = nodes[size_t(j)].key;
       size_t i = mix(k.a ^ mix(k.b)) & (slots_.size() - 1);
       while (slots_[i] >= 0) i = (i + 1) & (slots_.size() - 1);
-      slots_[i] = n;
+      slots_[i] = j;
     }
+    return true;
   }
   std::vector<int32_t> slots_;
   int64_t count_ = 0;
@@ -592,6 +774,97 @@ std::vector<Step> extract(const std::vector<Node>& nodes, int32_t n) {
   return {rev.rbegin(), rev.rend()};
 }
 
+//! The A* state of one solve: nodes, open list, hash table, budget and clock.
+class AStar {
+ public:
+  AStar(const Problem& p, const Search& search, const Limits& limits)
+      : p_(p), search_(search), limits_(limits), budget_(limits.max_bytes),
+        t0_(std::chrono::steady_clock::now()) {}
+
+  Result run(const CompiledGoal& g, const State& s0, bool want_plan) {
+    Result r;
+    const int64_t h0 = search_.h(s0);
+    if (h0 < 0) return r;
+    if (!add(pack(s0), 0, h0, -1, s0.robot, Step{0, 0, 0, 0})) return stop(r, kMemoryLimit);
+    while (!open_.empty()) {
+      std::pop_heap(open_.begin(), open_.end(), worse);
+      const Entry e = open_.back();
+      open_.pop_back();
+      if (e.g > nodes_[size_t(e.node)].g) continue;  // stale entry
+      const State s = unpack(nodes_[size_t(e.node)].key);
+      if (satisfies(g, s)) {
+        r.cost = e.g;
+        if (want_plan) r.plan = extract(nodes_, e.node);
+        return stop(r, e.g);
+      }
+      if ((++r.expanded & 255) == 0 && out_of_time()) return stop(r, kTimeLimit);
+      if (!expand(s, e, r)) return stop(r, kMemoryLimit);
+    }
+    return stop(r, kUnsolvable);
+  }
+
+ private:
+  Result& stop(Result& r, int64_t cost) {
+    r.cost = cost;
+    r.bytes = budget_.peak();
+    return r;
+  }
+
+  bool out_of_time() const {
+    if (limits_.max_seconds <= 0) return false;
+    const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0_;
+    return dt.count() > limits_.max_seconds;
+  }
+
+  bool add(const Key& k, int64_t g, int64_t h, int32_t parent, int8_t from, Step step) {
+    const int32_t fresh = int32_t(nodes_.size());
+    if (!push(nodes_, Node{k, g, h, parent, from, step}, budget_)) return false;
+    if (table_.find(nodes_, k, fresh, budget_) == -2) return false;
+    return push_open(Entry{g + h, g, fresh});
+  }
+
+  bool push_open(const Entry& e) {
+    if (!push(open_, e, budget_)) return false;
+    std::push_heap(open_.begin(), open_.end(), worse);
+    return true;
+  }
+
+  //! Generates the successors of s; false when the budget is exhausted.
+  bool expand(const State& s, const Entry& e, Result& r) {
+    bool ok = true;
+    search_.successors(s, [&](int c, Step step, int64_t cost, const State& t) {
+      if (!ok) return;
+      const int64_t g2 = e.g + (c == s.robot ? 0 : p_.d[s.robot][c]) + cost;
+      const Key k = pack(t);
+      ++r.generated;
+      const int32_t old = table_.find(nodes_, k, -1, budget_);
+      if (old == -2) {
+        ok = false;
+        return;
+      }
+      if (old >= 0) {
+        Node& n = nodes_[size_t(old)];
+        if (g2 >= n.g) return;
+        n.g = g2, n.parent = e.node, n.from = s.robot, n.step = step;
+        ok = push_open(Entry{g2 + n.h, g2, old});
+        return;
+      }
+      const int64_t h2 = search_.h(t);
+      if (h2 >= 0) ok = add(k, g2, h2, e.node, s.robot, step);
+    });
+    return ok;
+  }
+
+  const Problem& p_;
+  const Search& search_;
+  const Limits& limits_;
+  Budget budget_;
+  std::chrono::steady_clock::time_point t0_;
+  std::vector<Node> nodes_;
+  std::vector<Entry> open_;
+  NodeTable table_;
+};
+
 }  // namespace
 
 int64_t heuristic(const Problem& p, const CompiledGoal& g, const State& s) {
@@ -599,54 +872,9 @@ int64_t heuristic(const Problem& p, const CompiledGoal& g, const State& s) {
 }
 
 Result solve(const Problem& p, const CompiledGoal& g, const State& s0, bool want_plan,
-             int64_t max_nodes) {
-  Result r;
+             const Limits& limits) {
   const Search search(p, g, s0);
-  const int64_t h0 = search.h(s0);
-  if (h0 < 0) return r;
-  std::vector<Node> nodes;
-  nodes.reserve(256);
-  NodeTable table;
-  std::priority_queue<Entry> open;
-  nodes.push_back(Node{pack(s0), 0, h0, -1, s0.robot, Step{0, 0, 0, 0}});
-  table.find(nodes, nodes[0].key, 0);
-  open.push(Entry{h0, 0, 0});
-  while (!open.empty()) {
-    const Entry e = open.top();
-    open.pop();
-    if (e.g > nodes[size_t(e.node)].g) continue;  // stale entry
-    const State s = unpack(nodes[size_t(e.node)].key);
-    if (satisfies(g, s)) {
-      r.cost = e.g;
-      if (want_plan) r.plan = extract(nodes, e.node);
-      return r;
-    }
-    if (++r.expanded > max_nodes) {
-      r.cost = -2;
-      return r;
-    }
-    const int32_t parent = e.node;
-    search.successors(s, [&](int c, Step step, int64_t cost, const State& t) {
-      const int64_t g2 = e.g + (c == s.robot ? 0 : p.d[s.robot][c]) + cost;
-      const Key k = pack(t);
-      const int32_t fresh = int32_t(nodes.size());
-      const int32_t old = table.find(nodes, k, -1);
-      ++r.generated;
-      if (old >= 0) {
-        Node& n = nodes[size_t(old)];
-        if (g2 >= n.g) return;
-        n.g = g2, n.parent = parent, n.from = s.robot, n.step = step;
-        open.push(Entry{g2 + n.h, g2, old});
-        return;
-      }
-      const int64_t h2 = search.h(t);
-      if (h2 < 0) return;
-      nodes.push_back(Node{k, g2, h2, parent, s.robot, step});
-      table.find(nodes, k, fresh);
-      open.push(Entry{g2 + h2, g2, fresh});
-    });
-  }
-  return r;  // exhausted: unsolvable
+  return AStar(p, search, limits).run(g, search.canonical(s0), want_plan);
 }
 
 }  // namespace antplan::restaurant

@@ -19,6 +19,7 @@ constexpr int kObjects = 12;
 constexpr int kRowWidth = 20;  // a state row: where[12], robot, held, dirty, water, coffee,
                                // machine_water, sandwich, fruit
 constexpr int64_t kMaxMoveCost = int64_t(1) << 32;
+constexpr int8_t kGone = 14;  // where[] inside the search of an object never touched again
 
 // Object and container indices (model.py).
 enum Obj { BOWL, MUG1, MUG2, CUP1, CUP2, JAR1, JAR2, SPREAD, KNIFE, GRINDS, BREAD, APPLE };
@@ -28,12 +29,13 @@ constexpr unsigned kWashable = 1u << BOWL | 1u << MUG1 | 1u << MUG2 | 1u << CUP1
 constexpr unsigned kJars = 1u << JAR1 | 1u << JAR2;
 constexpr unsigned kFillable = 1u << MUG1 | 1u << MUG2 | 1u << CUP1 | 1u << CUP2 | kJars;
 constexpr unsigned kDrinkware = kFillable & ~kJars;
+constexpr unsigned kAllObjects = (1u << kObjects) - 1;
 
 // Primitive action codes (a step is {op, a, b, c}).
 enum Op { MOVE, PICK, PLACE, FILL, REFILL, POUR, DRAIN, MAKE_COFFEE, WASH, SPREAD_ON, FRUIT_BOWL };
 
 struct State {
-  std::array<int8_t, kObjects> where{};  // container, -1 while held
+  std::array<int8_t, kObjects> where{};  // container, -1 while held (kGone inside the search)
   int8_t robot = kStart;
   int8_t held = -1;
   uint16_t dirty = 0, water = 0, coffee = 0;
@@ -50,11 +52,18 @@ struct GoalSpec {
   int machine = -1;  // -1 any, 0 dry, 1 water
 };
 
-using Table = std::vector<int32_t>;
+//! One object's relaxed costs over its 896 local states (restaurant.cpp): `cost` of its
+//! remaining own actions, and `stay`: whether its local goal is reachable without ever
+//! carrying it away from the container it stands on.
+struct LocalTable {
+  std::vector<int64_t> cost;
+  std::vector<uint8_t> stay;
+};
 struct TableCache;
 
 struct Problem {
   int64_t d[kPlaces][kPlaces];
+  int64_t enter[kContainers];             // least move cost into each container
   std::shared_ptr<TableCache> cache;      // local tables by local goal (restaurant.cpp)
   explicit Problem(const int64_t* cost);  // validates (std::invalid_argument)
 };
@@ -65,24 +74,35 @@ struct CompiledGoal {
   GoalSpec spec;
   bool allow_fill = false, allow_coffee = false, allow_spread = false, allow_fruit = false;
   bool need_machine_water = false;
-  uint16_t candidates = 0;    // objects relevant whatever the start state
+  uint16_t candidates = 0;    // objects with a possible role in the goal
   uint16_t coffee_ok = 0;     // drinkware whose goal atoms allow it to end with coffee
+  uint16_t end_ok[kObjects] = {};  // containers each object may end on
   bool impossible = false;    // no state satisfies the goal
-  // tables[o][v][local]: relaxed cost of object o's remaining own actions (v: grinds variant)
-  std::shared_ptr<const Table> tables[kObjects][2];
-  const int32_t* raw[kObjects][2] = {};
+  // tables[o][v]: object o's relaxed costs (v: the grinds' variant, see restaurant.cpp)
+  std::shared_ptr<const LocalTable> tables[kObjects][2];
+  const int64_t* raw[kObjects][2] = {};
+  const uint8_t* stay[kObjects][2] = {};
   CompiledGoal(const Problem& p, const GoalSpec& spec);
-  int32_t table(int o, int v, int local) const { return raw[o][v][local]; }
+  int64_t table(int o, int v, int local) const { return raw[o][v][local]; }
 };
 
 struct Step {
   int8_t op, a, b, c;
 };
 
+//! Why a search stopped without an answer.
+constexpr int64_t kUnsolvable = -1, kMemoryLimit = -2, kTimeLimit = -3;
+
+//! The resources one search may use: bytes of its own tables, and seconds (0: no limit).
+struct Limits {
+  int64_t max_bytes = int64_t(2) << 30;
+  double max_seconds = 0.0;
+};
+
 struct Result {
-  int64_t cost = -1;  // -1 unsolvable, -2 node limit
+  int64_t cost = kUnsolvable;  // or kMemoryLimit / kTimeLimit
   std::vector<Step> plan;
-  int64_t expanded = 0, generated = 0;
+  int64_t expanded = 0, generated = 0, bytes = 0;
 };
 
 //! Empty if the row is a valid state, else what is wrong.
@@ -90,7 +110,7 @@ std::string check_row(const int32_t* row);
 State from_row(const int32_t* row);
 bool satisfies(const CompiledGoal& g, const State& s);
 Result solve(const Problem& p, const CompiledGoal& g, const State& s, bool want_plan,
-             int64_t max_nodes);
+             const Limits& limits);
 //! The heuristic value of a state (for tests: admissibility); -1 for a detected dead end.
 int64_t heuristic(const Problem& p, const CompiledGoal& g, const State& s);
 

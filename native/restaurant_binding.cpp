@@ -28,8 +28,8 @@ using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device:
 using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
-constexpr int kAbiVersion = 1;
-constexpr int64_t kDefaultMaxNodes = 2'000'000;
+constexpr int kAbiVersion = 2;
+constexpr int64_t kDefaultMemoryLimitMb = 2048;
 
 struct RestaurantPyProblem {
   rp::Problem p;
@@ -94,28 +94,40 @@ nb::list steps_list(const std::vector<rp::Step>& plan) {
   return out;
 }
 
+//! The search limits from the Python arguments (memory in MB, time in seconds, 0: none).
+rp::Limits checked_limits(int64_t memory_limit_mb, double time_limit) {
+  if (memory_limit_mb < 1 || memory_limit_mb > (int64_t(1) << 30))
+    throw std::invalid_argument("memory_limit_mb must be in [1, 2^30]");
+  if (!(time_limit >= 0.0) || time_limit > 1e9)
+    throw std::invalid_argument("time_limit must be in [0, 1e9] seconds (0: none)");
+  rp::Limits lim;
+  lim.max_bytes = memory_limit_mb << 20;
+  lim.max_seconds = time_limit;
+  return lim;
+}
+
 nb::tuple solve(const RestaurantPyProblem& self, std::vector<int32_t> row, const RestaurantPyGoal* goal,
-                bool want_plan, int64_t max_nodes) {
+                bool want_plan, int64_t memory_limit_mb, double time_limit) {
   check_goal_owner(self, goal);
-  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit);
   const rp::State s = checked_state(row, "state");
   rp::Result r;
   {
     nb::gil_scoped_release release;
-    r = rp::solve(self.p, goal->g, s, want_plan, max_nodes);
+    r = rp::solve(self.p, goal->g, s, want_plan, lim);
   }
-  return nb::make_tuple(r.cost, steps_list(r.plan), r.expanded, r.generated);
+  return nb::make_tuple(r.cost, steps_list(r.plan), r.expanded, r.generated, r.bytes);
 }
 
 nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const RestaurantPyProblem& self, I32Mat rows,
                                                    std::vector<const RestaurantPyGoal*> goals, int threads,
-                                                   int64_t max_nodes) {
+                                                   int64_t memory_limit_mb, double time_limit) {
   const size_t N = rows.shape(0), T = goals.size();
   if (rows.shape(1) != size_t(rp::kRowWidth))
     throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
                                 " columns, got " + std::to_string(rows.shape(1)));
   if (threads < 1 || threads > 1024) throw std::invalid_argument("threads must be in [1, 1024]");
-  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit);
   for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
   const int32_t* R = rows.data();
   std::vector<rp::State> states(N);
@@ -137,7 +149,7 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const RestaurantPyProblem& se
         for (;;) {
           const size_t q = next.fetch_add(1);
           if (q >= total) break;
-          O[q] = rp::solve(self.p, goals[q % T]->g, states[q / T], false, max_nodes).cost;
+          O[q] = rp::solve(self.p, goals[q % T]->g, states[q / T], false, lim).cost;
         }
       } catch (const std::exception& exc) {
         std::lock_guard<std::mutex> lock(mu);
@@ -169,7 +181,9 @@ using namespace antplan_restaurant_binding;
 NB_MODULE(_restaurant, m) {
   m.doc() = "antplan restaurant exact planner: A* over (move + action) macro steps (C++17).";
   m.def("abi_version", []() { return kAbiVersion; }, "Version of this module's Python ABI.");
-  m.attr("DEFAULT_MAX_NODES") = kDefaultMaxNodes;
+  m.attr("DEFAULT_MEMORY_LIMIT_MB") = kDefaultMemoryLimitMb;
+  m.attr("MEMORY_LIMIT") = rp::kMemoryLimit;
+  m.attr("TIME_LIMIT") = rp::kTimeLimit;
   m.attr("ROW_WIDTH") = rp::kRowWidth;
 
   nb::class_<RestaurantPyGoal>(m, "Goal", "A goal compiled for one Problem (create with Problem.goal).")
@@ -190,14 +204,17 @@ NB_MODULE(_restaurant, m) {
            "Compile a goal: per object its goal container (-1 = none), object masks, the\n"
            "container mask to clear, the transients and the tank (-1 any, 0 dry, 1 water).")
       .def("solve", &solve, "state"_a, "goal"_a, "want_plan"_a = true,
-           "max_nodes"_a = kDefaultMaxNodes,
-           "Optimal plan: (cost, [(op, a, b, c), ...], expanded, generated); cost -1 if\n"
-           "unsolvable, -2 if the node limit was hit. state: 20 integers (where[12], robot,\n"
-           "held, dirty, water, coffee, machine_water, sandwich, fruit).")
+           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0,
+           "Optimal plan: (cost, [(op, a, b, c), ...], expanded, generated, peak bytes); cost\n"
+           "-1 if unsolvable, -2 (MEMORY_LIMIT) if the search would need more than\n"
+           "memory_limit_mb, -3 (TIME_LIMIT) after time_limit seconds (0: none). state: 20\n"
+           "integers (where[12], robot, held, dirty, water, coffee, machine_water, sandwich,\n"
+           "fruit).")
       .def("costs", &costs, "states"_a, "goals"_a, "threads"_a = 1,
-           "max_nodes"_a = kDefaultMaxNodes,
-           "Optimal costs (states, goals) int64 (-1 unsolvable, -2 node limit); the GIL is\n"
-           "released and the work is split over `threads` threads.")
+           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0,
+           "Optimal costs (states, goals) int64 (-1 unsolvable, -2 memory limit, -3 time\n"
+           "limit; each search has its own limits); the GIL is released and the work is\n"
+           "split over `threads` threads.")
       .def("heuristic", &heuristic, "state"_a, "goal"_a,
            "The search's admissible estimate of a state (-1: a detected dead end).");
 }

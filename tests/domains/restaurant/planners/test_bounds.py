@@ -17,7 +17,6 @@ from antplan.core.types import Goal
 from antplan.domains import get_domain
 from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.planners.native import (
-    BEYOND_NODE_LIMIT,
     NativePlanner,
     compile_goal,
     replay_steps,
@@ -167,8 +166,9 @@ def test_plan_ends_are_the_solved_plans(native, envs):
     for bad in ((s.where, [s]), (s, [s.where]), (s, [State(s.where, 99)])):
         with pytest.raises(AntplanError):
             native.plan_ends(envs[0], *bad)
-    far = walk(envs[0], s, rng, 8)
-    assert NativePlanner(max_nodes=1).plan_ends(envs[0], s, [far]) == [(BEYOND_NODE_LIMIT, s)]
+    scattered = dataclasses.replace(s, where=tuple((o * 5) % 13 for o in range(m.N_OBJECTS)))
+    with pytest.raises(AntplanError, match=r"^native planner: time limit \(1e-09 s\) reached"):
+        NativePlanner(time_limit=1e-9).plan_ends(envs[0], s, [scattered])
 
 
 def _myopic_sequences(env, native, n_seq: int, length: int):

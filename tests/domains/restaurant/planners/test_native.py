@@ -8,6 +8,7 @@ along an optimal plan, so that the slow oracles finish. Every native plan is rep
 
 from __future__ import annotations
 
+import dataclasses
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -166,15 +167,29 @@ def test_machine_dry_needs_a_cup_that_may_keep_coffee(native):
     assert plan.solved and ("make-coffee", m.OBJECTS[m.bits(m.DRINKWARE)[0]]) in plan.actions
 
 
-def test_node_limit_and_options(native):
+def test_resource_limits_and_options(native):
+    """A search stops at its memory or time limit (never at a node count), and says which."""
     env = DOMAIN.generate(7)
     s = env.sample_states(1)[0]
-    goal = next(t for t, _ in env.tasks if str(t).startswith("serve-coffee")).goal()
-    r = NativePlanner(max_nodes=1).solve(env, s, goal)
-    assert r.status is Status.OUT_OF_MEMORY and "node limit" in r.stats["message"]
-    with pytest.raises(AntplanError, match="node limit"):
-        NativePlanner(max_nodes=1).solve_many(env, s, [goal])
-    for bad in ({"max_nodes": 0}, {"threads": 0}, {"threads": 2.5}, {"max_nodes": True}):
+    far = dataclasses.replace(s, where=tuple((o * 5) % 13 for o in range(m.N_OBJECTS)))
+    goal = env.state_goal(far)
+    r = native.solve(env, s, goal)
+    assert r.solved and r.stats["expanded"] > 256 and r.stats["peak_bytes"] > 2 << 20
+    r = NativePlanner(memory_limit_mb=1).solve(env, s, goal)
+    assert r.status is Status.OUT_OF_MEMORY and r.stats["message"] == (
+        "native planner: memory limit (1 MB) reached"
+    )
+    assert r.stats["peak_bytes"] <= 1 << 20
+    r = NativePlanner(time_limit=1e-9).solve(env, s, goal)
+    assert r.status is Status.TIMEOUT and "time limit (1e-09 s)" in r.stats["message"]
+    for planner in (NativePlanner(memory_limit_mb=1), NativePlanner(time_limit=1e-9)):
+        with pytest.raises(AntplanError, match=r"^native planner: (memory|time) limit .* reached"):
+            planner.solve_many(env, s, [env.tasks[0][0].goal(), goal])
+        with pytest.raises(AntplanError, match="limit"):
+            planner.cost(env, s, goal)
+    assert NativePlanner(memory_limit_mb=1).cost(env, s, env.tasks[0][0].goal()) >= 0
+    for bad in ({"memory_limit_mb": 0}, {"threads": 0}, {"threads": 2.5},
+                {"memory_limit_mb": True}, {"time_limit": 0}, {"time_limit": "1"}):  # fmt: skip
         with pytest.raises(AntplanError, match="native option"):
             NativePlanner(**bad)
 

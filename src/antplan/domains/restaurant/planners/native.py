@@ -7,7 +7,10 @@ release the GIL and may share the work among ``threads`` C++ threads:
 * ``solve_many(env, state, goals) -> (G,) int64``: one state's task costs (V_AP's inner loop),
 * ``cost_matrix(env, states, goals) -> (N, G) int64``,
 
--1 where a goal is unsolvable. For the oracle (:mod:`antplan.anticipation.planners`):
+-1 where a goal is unsolvable. Each search is bounded by memory (``memory_limit_mb``, default
+2048) and optionally by time (``time_limit`` seconds), never by a node count; a search that
+reaches a limit is an :class:`AntplanError` naming the limit (``solve``: OUT_OF_MEMORY or
+TIMEOUT with that message). For the oracle (:mod:`antplan.anticipation.planners`):
 ``lower_bounds(env, states, goals) -> (N, G) int64``, the search heuristic (admissible, no
 search) that its branch and bound on the exact V_AP reads, and ``plan_ends(env, state,
 targets)``, the (cost, end state) of the optimal plan to each target state as an exact goal.
@@ -31,7 +34,7 @@ from antplan.domains.restaurant.world import Env
 REBUILD_HINT = (
     "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
 )
-ABI_VERSION = 1
+ABI_VERSION = 2
 
 try:
     from antplan import _restaurant
@@ -44,9 +47,6 @@ else:
         _IMPORT_ERROR = f"antplan._restaurant has ABI {_restaurant.abi_version()}"
         _restaurant = None
 
-BEYOND_NODE_LIMIT = -2
-"""``plan_ends``'s cost of a target whose search exceeded the node limit (A.P. then leaves
-that candidate out: its plan would rearrange many objects at once)."""
 _PROBLEM_KEY = "native.problem"
 _GOALS_KEY = "native.goals"
 _EXACT_KEY = "native.exact_goals"
@@ -215,6 +215,10 @@ def replay_steps(state: State, steps: Sequence[tuple[int, int, int, int]]) -> St
     return State(tuple(where), robot, held, dirty, water, coffee, tank, sandwich, fruit)
 
 
+def _integer(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
 def step_action(op: int, a: int, b: int, c: int) -> Action:
     """One C++ step ``(op, a, b, c)`` as the action tuple ``Env.apply`` takes."""
     if op == 0:
@@ -233,43 +237,74 @@ def step_action(op: int, a: int, b: int, c: int) -> Action:
 class NativePlanner:
     """The C++ exact planner behind the :class:`~antplan.core.types.Planner` protocol.
 
-    ``threads``: C++ threads of the batch calls; ``max_nodes``: A* expansions per problem
-    before giving up (``solve``: OUT_OF_MEMORY; batches: :class:`AntplanError`).
+    ``threads``: C++ threads of the batch calls; ``memory_limit_mb``: the memory one search
+    may use (its nodes, open list and hash table; default 2048); ``time_limit``: seconds one
+    search may take (default None: no limit). A search that reaches either gives up
+    (``solve``: OUT_OF_MEMORY or TIMEOUT; the other calls raise :class:`AntplanError`), and
+    the message names the limit.
     """
 
     name = "native"
     capabilities = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
 
-    def __init__(self, threads: int = 1, max_nodes: int | None = None):
+    def __init__(
+        self, threads: int = 1, memory_limit_mb: int | None = None, time_limit: float | None = None
+    ):
         mod = native_module()
-        if not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 1024:
+        if not _integer(threads) or not 1 <= threads <= 1024:
             raise AntplanError(f"native option 'threads': expected 1-1024, got {threads!r}")
-        limit = mod.DEFAULT_MAX_NODES if max_nodes is None else max_nodes
-        if not isinstance(limit, (int, np.integer)) or isinstance(limit, bool) or limit < 1:
-            raise AntplanError(f"native option 'max_nodes': expected >= 1, got {max_nodes!r}")
-        self.threads, self.max_nodes = int(threads), int(limit)
+        mb = mod.DEFAULT_MEMORY_LIMIT_MB if memory_limit_mb is None else memory_limit_mb
+        if not _integer(mb) or not 1 <= mb <= 1 << 30:
+            raise AntplanError(
+                f"native option 'memory_limit_mb': expected an integer 1 to 2^30, got {mb!r}"
+            )
+        if time_limit is not None and (
+            not isinstance(time_limit, (int, float)) or isinstance(time_limit, bool)
+            or not 0 < time_limit <= 1e9
+        ):  # fmt: skip
+            raise AntplanError(
+                f"native option 'time_limit': expected seconds > 0 (or None), got {time_limit!r}"
+            )
+        self.threads, self.memory_limit_mb = int(threads), int(mb)
+        self.time_limit = None if time_limit is None else float(time_limit)
 
     def __repr__(self) -> str:
-        return f"NativePlanner(threads={self.threads}, max_nodes={self.max_nodes})"
+        return (
+            f"NativePlanner(threads={self.threads}, memory_limit_mb={self.memory_limit_mb}, "
+            f"time_limit={self.time_limit})"
+        )
+
+    @property
+    def _limits(self) -> tuple[int, float]:
+        """The C++ calls' (memory_limit_mb, time_limit) arguments (0: no time limit)."""
+        return self.memory_limit_mb, self.time_limit or 0.0
+
+    def limit_message(self, code: int) -> str:
+        """What a search that stopped with ``code`` (-2 memory, -3 time) ran into."""
+        if code == _restaurant.TIME_LIMIT:
+            return f"native planner: time limit ({self.time_limit:g} s) reached"
+        return f"native planner: memory limit ({self.memory_limit_mb} MB) reached"
 
     def _run(self, env: Env, state: State, goal: Goal, want_plan: bool) -> tuple:
         prob, handle = compile_env(env), compile_goal(env, goal)
         if not isinstance(state, State):
             raise AntplanError(f"state: expected a restaurant State, got {type(state).__name__}")
         try:
-            return prob.solve(state_row(state), handle, want_plan, self.max_nodes)
+            return prob.solve(state_row(state), handle, want_plan, *self._limits)
         except (ValueError, TypeError) as exc:
             env.check_state(state)  # the friendlier message, with object names
             raise AntplanError(f"state: {exc}") from None
 
     def solve(self, env: Env, state: State, goal: Goal) -> PlanResult:
-        """Optimal plan from ``state`` to ``goal`` (SOLVED, UNSOLVABLE or OUT_OF_MEMORY)."""
+        """Optimal plan from ``state`` to ``goal`` (SOLVED, UNSOLVABLE, or OUT_OF_MEMORY /
+        TIMEOUT with the limit in ``stats["message"]``)."""
         t0 = time.perf_counter()
-        cost, steps, expanded, generated = self._run(env, state, goal, True)
-        stats = {"expanded": expanded, "generated": generated}
-        if cost == -2:
-            stats["message"] = f"search node limit ({self.max_nodes}) exceeded"
-            return PlanResult(Status.OUT_OF_MEMORY, stats=stats)
+        cost, steps, expanded, generated, peak = self._run(env, state, goal, True)
+        stats = {"expanded": expanded, "generated": generated, "peak_bytes": peak}
+        if cost < -1:
+            stats["message"] = self.limit_message(cost)
+            timeout = cost == _restaurant.TIME_LIMIT
+            return PlanResult(Status.TIMEOUT if timeout else Status.OUT_OF_MEMORY, stats=stats)
         if cost < 0:
             return PlanResult(Status.UNSOLVABLE, stats=stats)
         actions = tuple(step_action(*st) for st in steps)
@@ -279,8 +314,8 @@ class NativePlanner:
     def cost(self, env: Env, state: State, goal: Goal) -> int:
         """Optimal cost only (-1 if unsolvable)."""
         cost = self._run(env, state, goal, False)[0]
-        if cost == -2:
-            raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
+        if cost < -1:
+            raise AntplanError(f"{self.limit_message(cost)} (task {goal})")
         return int(cost)
 
     def heuristic(self, env: Env, state: State, goal: Goal) -> int:
@@ -294,11 +329,12 @@ class NativePlanner:
         handles = [compile_goal(env, g) for g in goals]
         rows = state_rows(env, list(states))
         try:
-            out = prob.costs(rows, handles, self.threads, self.max_nodes)
+            out = prob.costs(rows, handles, self.threads, *self._limits)
         except ValueError as exc:
             raise AntplanError(str(exc)) from None
-        if (out == -2).any():
-            raise AntplanError(f"native planner: search node limit ({self.max_nodes}) exceeded")
+        if (out < -1).any():
+            i, j = (int(k[0]) for k in np.nonzero(out < -1))
+            raise AntplanError(f"{self.limit_message(int(out[i, j]))} (goal {goals[j]})")
         return out
 
     def solve_many(self, env: Env, state: State, goals: Sequence[Goal]) -> np.ndarray:
@@ -366,8 +402,8 @@ class NativePlanner:
     ) -> list[tuple[int, State]]:
         """(cost, end state) of the optimal plan from ``state`` to each target as an exact goal
         (``env.state_goal(target)``): the plan :meth:`solve` finds, its end (the robot's place
-        included) replayed from the C++ steps; cost -1 (end ``state``) where unsolvable, -2
-        where the search exceeded ``max_nodes`` (:data:`BEYOND_NODE_LIMIT`).
+        included) replayed from the C++ steps; cost -1 (end ``state``) where unsolvable. A
+        search that reaches a limit raises :class:`AntplanError` naming it.
 
         The same search as solving each, minus the Python goal building, action tuples and
         replay by name (about half the time per target)."""
@@ -382,8 +418,10 @@ class NativePlanner:
                 )
             handle = compile_state_goal(env, target)
             try:
-                cost, steps, _, _ = prob.solve(row, handle, True, self.max_nodes)
+                cost, steps, _, _, _ = prob.solve(row, handle, True, *self._limits)
             except (ValueError, TypeError) as exc:  # checked above: not expected
                 raise AntplanError(f"state: {exc}") from None
+            if cost < -1:
+                raise AntplanError(f"{self.limit_message(cost)} (an exact goal)")
             out.append((int(cost), replay_steps(state, steps) if cost >= 0 else state))
         return out
