@@ -7,13 +7,12 @@ objects has thousands of candidates)."""
 import numpy as np
 import pytest
 
-from antplan.anticipation.planners import BEYOND_NODE_LIMIT, Anticipatory, exact_estimator
+from antplan.anticipation.planners import Anticipatory, exact_estimator
 from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
 from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.state import State
 from antplan.planning import get_planner
-from antplan.planning.simulate import validate
 from markers import requires_native
 from planner_helpers import Plain, walk
 
@@ -73,32 +72,35 @@ def test_pruned_choice_equals_planning_every_candidate(generator, weight):
 
 
 class Limited(Counting):
-    """``plan_ends`` gives up (``BEYOND_NODE_LIMIT``) on every other candidate."""
+    """``plan_ends`` reaches a resource limit on the first candidate it plans."""
 
     def plan_ends(self, env, state, targets):
-        out = self.inner.plan_ends(env, state, targets)
-        return [
-            (BEYOND_NODE_LIMIT, state) if hash(t) % 2 else r
-            for t, r in zip(targets, out, strict=True)
-        ]
+        self.planned += len(targets)
+        if self.planned >= 1:
+            raise AntplanError("native planner: memory limit (1 MB) reached (an exact goal)")
+        return self.inner.plan_ends(env, state, targets)
 
 
 @requires_native
 @pytest.mark.parametrize("policy", ["ap", "oracle-ap"])
-def test_candidates_beyond_the_node_limit_are_left_out(policy):
+def test_a_limit_on_a_candidate_stops_the_decision(policy):
+    """No candidate is silently left out: a planner that gives up on one is an error that
+    names the limit (the evaluation adds the map, sequence, policy and task)."""
     native = get_planner("native", domain="restaurant")
     env = DOMAIN.generate(20000, DOMAIN.default_config())
-    limited = Limited(native)
     est = learned if policy == "ap" else exact_estimator(native)
-    pol = Anticipatory(est, limited, exact_ends=policy == "oracle-ap", max_candidates=200)
-    rng, seen = np.random.default_rng(4), 0
+    rng, stopped = np.random.default_rng(4), 0
     for state, task in _decisions(env, rng, 10):
-        d = pol(env, state, task)
-        validate(env, state, d.actions, task.goal())  # the plan is real and does the task
-        cands = pol.candidates(env, state, task)[1]
-        assert d.stats["chosen"] == 0 or hash(cands[d.stats["chosen"]]) % 2 == 0
-        seen += d.stats["chosen"] > 0
-    assert seen >= 1
+        limited = Limited(native)
+        pol = Anticipatory(est, limited, exact_ends=policy == "oracle-ap", max_candidates=200)
+        try:
+            pol(env, state, task)
+        except AntplanError as exc:
+            assert str(exc) == "native planner: memory limit (1 MB) reached (an exact goal)"
+            stopped += 1
+        else:
+            assert limited.planned == 0  # decided without planning a candidate
+    assert stopped >= 3
 
 
 @requires_native

@@ -48,10 +48,6 @@ from antplan.planning.simulate import simulate
 ValueEstimator = Callable[[Env, Sequence[State]], np.ndarray]
 """Anything ``est(env, states) -> float64 (N,)`` estimating V_AP (learned or exact)."""
 
-BEYOND_NODE_LIMIT = -2
-"""The cost a planner's ``plan_ends`` gives a candidate whose search exceeded its node limit:
-A.P. and the oracle leave that candidate out (a plan that rearranges many objects at once, in
-the restaurant's crowded states); every other failure is an error."""
 MAX_CANDIDATES = 5000
 """Most alternate goal states kept per decision (the ``limit`` of
 :meth:`~antplan.core.domain.Env.alternate_goal_states`)."""
@@ -70,10 +66,11 @@ LEARNED = ("ap", "prep-myopic", "prep-ap")
 
 
 ORACLE_PREP_ROUNDS = 200
-"""``oracle-prep``'s hill-climbing rounds (the paper's) when the learned policies anneal:
-annealing on the exact V_AP visits cluttered states (ten objects on one container) whose
-``clear`` task the exact planner cannot solve within its node limit, while hill-climbing only
-visits states along optimal task plans (docs/results-restaurant.md)."""
+"""``oracle-prep``'s hill-climbing rounds (the paper's) when the learned policies anneal. Chosen
+when annealing on the exact V_AP walked into cluttered states (ten objects on one container)
+whose ``clear`` task exceeded the exact planner's former node limit; the restaurant's planner
+now solves those (docs/restaurant.md), and the rounds stay so that recorded oracle-prep
+results keep their meaning (docs/results-restaurant.md)."""
 
 
 @dataclass(frozen=True)
@@ -142,14 +139,14 @@ def _candidate_plans(
 ) -> list[tuple[int, tuple | None, State]]:
     """(cost, actions, end state) of the plan to every candidate as an exact goal; ``actions``
     None when the planner gave only (cost, end) in one batch (its ``plan_ends``, the plan its
-    ``solve`` finds: tests/anticipation/test_oracle_speedups.py). Cost
-    :data:`BEYOND_NODE_LIMIT` where the batch's search gave up (the caller leaves it out)."""
+    ``solve`` finds: tests/anticipation/test_oracle_speedups.py). A planner that reaches a
+    resource limit raises (an error, as every other planner failure)."""
     batch = getattr(planner, "plan_ends", None)
     if batch is None:
         return [_solve(planner, env, state, env.state_goal(c), False) for c in cands]
     out = []
     for cost, end in batch(env, state, cands):
-        if cost < 0 and cost != BEYOND_NODE_LIMIT:
+        if cost < 0:
             raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
         out.append((int(cost), None, end))
     return out
@@ -161,9 +158,7 @@ def _candidate_costs(planner: Planner, env: Env, state: State, cands: Sequence[S
     batch = getattr(planner, "plan_ends", None)
     if batch is None:
         return exact_goal_costs(env, state, [env.state_goal(c) for c in cands], planner)
-    costs = np.array([p[0] for p in _candidate_plans(planner, env, state, cands)], dtype=float)
-    costs[costs == BEYOND_NODE_LIMIT] = np.inf  # never chosen
-    return costs
+    return np.array([p[0] for p in _candidate_plans(planner, env, state, cands)], dtype=float)
 
 
 def _replan(planner: Planner, env: Env, state: State, cand: State, batch: tuple) -> tuple:
@@ -267,16 +262,12 @@ def _branch_and_bound(planner: Planner, env: Env, state: State, cands, costs, ke
     """Plan the candidates in the order of their admissible ``key`` (``key[0]``: the myopic
     plan's exact total) while the key is within the best total so far. ``total(i, cost, end,
     best)`` takes a planned one and gives its exact total, or None where it is bounded above
-    ``best``; ``costs[i]`` becomes its plan's cost, infinite beyond the node limit (left out:
-    never chosen)."""
+    ``best``; ``costs[i]`` becomes its plan's cost."""
     best = float(key[0])
     for i in (np.argsort(key[1:], kind="stable") + 1).tolist():
         if key[i] > best + _slack(best):
             break  # sorted: every later candidate's total is above the best too
         ((cost, end),) = planner.plan_ends(env, state, [cands[i]])
-        if cost == BEYOND_NODE_LIMIT:
-            costs[i] = np.inf
-            continue
         if cost < 0:
             raise AntplanError(f"environment {env.seed}: an alternate goal state is unsolvable")
         costs[i] = cost
@@ -296,8 +287,8 @@ def _pruned_oracle(
     the plan cost + ``weight`` x the V_AP of the V_AP planner's ``end_bounds`` (any end state a
     plan to the candidate can reach); each is planned while its key is within the best exact
     total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
-    others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
-    the node limit gets an infinite cost. None (plan them all) without those methods."""
+    others keep their keys (totals above the minimum) and ``plans[i]`` None. None (plan them
+    all) without those methods."""
     marked = getattr(estimator, "vap_backend", None)
     if marked is None or len(cands) < 3 or not _bounds(planner):
         return None
@@ -420,7 +411,7 @@ class Anticipatory:
         self, env: Env, state: State, myopic: Decision, cands: list[State], planner: Planner
     ) -> tuple[list, int, dict[str, Any]]:
         """The oracle's (plans, chosen index, stats): every candidate planned and scored at its
-        end state (one beyond the node limit never chosen), or the same choice by
+        end state, or the same choice by
         :func:`_pruned_oracle` where the planners give bounds (``plans[i]`` None for a
         candidate it never planned)."""
         first = (myopic.cost, myopic.actions, myopic.end_state)
@@ -431,7 +422,6 @@ class Anticipatory:
             return plans, best, stats
         plans = [first, *_candidate_plans(planner, env, state, cands[1:])]
         costs = np.array([p[0] for p in plans], dtype=np.float64)
-        costs[costs == BEYOND_NODE_LIMIT] = np.inf  # left out: never chosen
         best, stats = self._choose(env, [p[2] for p in plans], costs)
         return plans, best, stats
 
