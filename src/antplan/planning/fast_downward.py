@@ -36,6 +36,12 @@ LMCUT = "astar(lmcut())"
 
 INSTALL_HINT = "install it with: pip install up-fast-downward"
 
+MAX_ACTION_COST = (2**31 - 1) // 1024
+"""Largest action cost (a move's included) a problem may hold for Fast Downward: it adds costs
+in 32-bit integers, so with this bound a plan (and an A* value) of up to 1,024 actions cannot
+overflow; a larger one is refused by name rather than solved wrongly."""
+_COST_NUMBER = re.compile(r"\(\s*(?:=\s*\([^()]*\)|increase\s*\(\s*total-cost\s*\))\s*(\d+)\s*\)")
+
 # Fast Downward exit codes (driver/returncodes.py of the shipped driver).
 _SOLVED = {0, 1, 2, 3}  # 1-3: a plan was found, then a limit was hit (portfolios only)
 _UNSOLVABLE = {10, 11, 12, 13}
@@ -165,6 +171,7 @@ class FastDownward:
         """Plan optimally from ``state`` to ``goal``; the status says how the call ended."""
         domain = env.pddl_domain()
         problem = env.pddl_problem(state, goal)
+        check_costs(env, domain, problem)
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="antplan-fd-") as tmp:
             work = Path(tmp)
@@ -224,6 +231,18 @@ class FastDownward:
             raise AntplanError(
                 f"{self.keep_pddl}: cannot keep the PDDL files here ({exc})"
             ) from None
+
+
+def check_costs(env: PlanningEnv, domain: str, problem: str) -> None:
+    """Raise :class:`AntplanError` if an action cost of the PDDL exceeds
+    :data:`MAX_ACTION_COST` (the environment's move costs, in practice)."""
+    largest = max((int(n) for n in _COST_NUMBER.findall(domain + problem)), default=0)
+    if largest > MAX_ACTION_COST:
+        raise AntplanError(
+            f"environment {getattr(env, 'seed', '?')}: move costs too large for Fast Downward "
+            f"(largest {largest:,}; it adds costs in 32 bits, so at most {MAX_ACTION_COST:,} "
+            "per action); use another backend"
+        )
 
 
 def _kill_group(proc: subprocess.Popen) -> None:
