@@ -69,14 +69,31 @@
 //    A visit to X is the current one (I_X = [robot at X]), or begins with an empty-handed
 //    arrival (E_X of them) or a carried one; a carried arrival's visit can have a departure only
 //    after placing the object it brought, and if that object then leaves again, that is one more
-//    departure to serve. Counting departures against visits, E_X >= L_X - I_X - A_X - B_X, where
-//    A_X counts the kept objects not on X now that may end on X (their goal container, or any
-//    container not wanted clear when the goal does not place them) and B_X the objects of L_X
-//    that may end on X (they leave and come back). Each empty-handed arrival at X is a move into
-//    X from elsewhere, at least enter[X] = min over places Y != X of d(Y, X); arrivals at
-//    different containers are different moves, and no empty-handed move is in any T_o. So
-//    entries = sum over X of enter[X] * max(0, E_X bound), and the empty-handed travel is at
-//    least max(approach, entries) (the approach may be one of those arrivals).
+//    departure to serve. Counting departures against visits, E_X >= e_X = L_X - I_X - A_X - B_X,
+//    where A_X counts the kept objects not on X now that may end on X (their goal container, or
+//    any container not wanted clear when the goal does not place them) and B_X the objects of
+//    L_X that may end on X (they leave and come back).
+//    What each such arrival costs: merge consecutive moves (moves are metric, so the plan gets
+//    no dearer), and an empty-handed move follows a place, a wash or a make-coffee (every other
+//    action leaves the hand full), or starts the plan with the hand free; it costs the distance
+//    from where that action happened, and distinct moves follow distinct actions. So the e_X
+//    arrivals at X cost at least the e_X cheapest of these sources, each used once: the start
+//    (robot's place, hand free), and every place, wash and make-coffee of the plan. Known
+//    sources: a *pure* kept object (one whose local goal asks nothing of it but where it is, so
+//    T_o is its pick, cheapest carry and place, or 0) that must move has a last place, at its
+//    goal container, or for one the goal does not place at a container it may end on (the
+//    nearest to X). Every other place of a pure object comes with a pick of it (before it, or,
+//    for the held object, after it) and the carries still reach the same end, so its
+//    projection costs at least T_o + 200 per such place (the held object must move, else this
+//    fails and the fallback below applies), and
+//    its washes and make-coffees are beyond T_o too (200, 50): so any other source costs at
+//    least min(enter[X] + 200, d(DW, X) + 200, d(CM, X) + 50), paid by that slack of T_o. Once
+//    some kept object is not pure its places are not bounded so, and any source costs
+//    enter[X] = min over places Y != X of d(Y, X) (an arrival at X comes from elsewhere).
+//    Arrivals at different containers are different moves (and taking each container's
+//    cheapest sources on its own, sharing them, only lowers the sum), and no empty-handed move
+//    is in any T_o: entries = sum over X of those costs, and the empty-handed travel is at least
+//    max(approach, entries) (the approach may be one of those arrivals).
 // All terms count disjoint parts of the plan's cost, so h is admissible; h = -1 marks states from
 // which a local goal is unreachable (e.g. coffee never leaves a cup) or the tank cannot be dried.
 // h need not be consistent: a node whose g improves is reopened.
@@ -350,6 +367,11 @@ CompiledGoal::CompiledGoal(const Problem& p, const GoalSpec& sp) : spec(sp) {
   candidates = uint16_t(c);
   coffee_ok = uint16_t(kDrinkware & ~sp.empty & ~sp.water);
   const unsigned open_end = ((1u << kContainers) - 1) & ~unsigned(sp.clear);
+  for (int x = 0; x < kContainers; ++x) {
+    near_open[x] = std::numeric_limits<int64_t>::max() / 4;
+    for (int y = 0; y < kContainers; ++y)
+      if (y != x && has(open_end, y)) near_open[x] = std::min(near_open[x], p.d[y][x]);
+  }
   for (int o = 0; o < kObjects; ++o) {
     const int at = sp.at[size_t(o)];
     end_ok[o] = uint16_t(at >= 0 ? 1u << at : open_end);
@@ -458,8 +480,21 @@ struct Search {
     return s;
   }
 
-  //! The empty-handed arrivals' bound of the top comment ("entries").
-  int64_t entries(const State& s, unsigned keep_mask, unsigned depart) const {
+  //! The kept objects whose local goal asks for more than where they are (top comment).
+  unsigned impure(const State& s, bool brew) const {
+    const GoalSpec& sp = g.spec;
+    unsigned k = (sp.clean & s.dirty) | (sp.dirty & ~s.dirty) | (sp.water & ~s.water) |
+                 (sp.empty & (s.water | s.coffee)) | (sp.coffee & ~s.coffee);
+    if (sp.sandwich && !s.sandwich) k |= 1u << BREAD | 1u << SPREAD | 1u << KNIFE;
+    if (sp.fruit && !s.fruit) k |= 1u << APPLE | 1u << BOWL | 1u << KNIFE;
+    if (brew) k |= 1u << GRINDS;
+    return k;
+  }
+
+  //! The empty-handed arrivals' bound of the top comment ("entries"); `moving`: the pure
+  //! kept objects that must move (their last place is a known source), or ~0u if some kept
+  //! object is not pure.
+  int64_t entries(const State& s, unsigned keep_mask, unsigned depart, unsigned moving) const {
     int leave[kContainers] = {};
     unsigned places = 0;
     for (unsigned rest = depart; rest; rest &= rest - 1) {
@@ -475,8 +510,28 @@ struct Search {
         const int o = __builtin_ctz(rest);
         if (has(g.end_ok[o], x) && (s.where[size_t(o)] != x || has(depart, o))) --n;
       }
-      if (n > 0) total += n * p.enter[x];
+      if (n > 0) total += arrivals(s, x, n, moving);
     }
+    return total;
+  }
+
+  //! The least cost of n empty-handed arrivals at x (top comment).
+  int64_t arrivals(const State& s, int x, int n, unsigned moving) const {
+    if (moving == ~0u) return n * p.enter[x];
+    int64_t other = p.enter[x] + kPlace + kPick;
+    if (x != DISHWASHER) other = std::min(other, p.d[DISHWASHER][x] + kWash);
+    if (x != COFFEE_MACHINE) other = std::min(other, p.d[COFFEE_MACHINE][x] + kCoffee);
+    int64_t cost[kObjects + 1];
+    int k = 0;
+    if (s.held < 0 && s.robot != x) cost[k++] = p.d[s.robot][x];
+    for (unsigned rest = moving; rest; rest &= rest - 1) {
+      const int o = __builtin_ctz(rest), at = g.spec.at[size_t(o)];
+      const int64_t c = at >= 0 ? (at == x ? kInf : p.d[at][x]) : g.near_open[x];
+      if (c < other) cost[k++] = c;
+    }
+    std::sort(cost, cost + k);
+    int64_t total = 0;
+    for (int i = 0; i < n; ++i) total += i < k ? cost[i] : other;
     return total;
   }
 
@@ -493,7 +548,7 @@ struct Search {
     }
     const int v = g.allow_coffee && m > 0 ? 1 : 0;
     int64_t sum = 0;
-    unsigned depart = 0;
+    unsigned depart = 0, moving = 0;
     for (unsigned rest = kept; rest; rest &= rest - 1) {
       const int o = __builtin_ctz(rest);
       const int w = s.where[size_t(o)];
@@ -507,7 +562,10 @@ struct Search {
       if (t >= kInf) return -1;
       sum += t;
       if (!held && !g.stay[o][vo][local]) depart |= 1u << o;
+      if (t > 0) moving |= 1u << o;
     }
+    // A held object with nothing left to do may be put down once without a pick: not so paid.
+    if ((kept & impure(s, v == 1)) || (s.held >= 0 && !has(moving, s.held))) moving = ~0u;
     const int pours = std::max(0, m + (sp.machine == 1) - int(s.machine_water));
     sum += 150 * int64_t(pours);
     const int acq = popcount(sp.water & ~s.water) +
@@ -524,7 +582,7 @@ struct Search {
         approach = std::min(approach, p.d[s.robot][s.where[size_t(__builtin_ctz(rest))]]);
       if (approach >= kInf) return -1;
     }
-    return sum + std::max(approach, entries(s, kept, depart));
+    return sum + std::max(approach, depart ? entries(s, kept, depart, moving) : 0);
   }
 
   //! Calls out(container, step, action cost, successor) for every macro step from s.

@@ -77,6 +77,7 @@ struct CompiledGoal {
   uint16_t candidates = 0;    // objects with a possible role in the goal
   uint16_t coffee_ok = 0;     // drinkware whose goal atoms allow it to end with coffee
   uint16_t end_ok[kObjects] = {};  // containers each object may end on
+  int64_t near_open[kContainers] = {};  // least d(Y, X) over other Y an unplaced object may end on
   bool impossible = false;    // no state satisfies the goal
   // tables[o][v]: object o's relaxed costs (v: the grinds' variant, see restaurant.cpp)
   std::shared_ptr<const LocalTable> tables[kObjects][2];
