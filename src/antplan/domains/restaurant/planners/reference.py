@@ -281,6 +281,48 @@ class _Reduction:
         return verb == "place"
 
 
+class _Positions:
+    """For a goal whose every atom but (at ...), (clear ...) and (hand-free) holds already: a
+    plan stays one, and no dearer, without every action but move, pick and place (the others
+    move nothing, free no hand and change only facts that already meet the goal), so only
+    those are searched. Then no object's own facts change or matter, and objects with the same
+    (at o c) container, or none, are interchangeable: the key is the robot and, per such class,
+    the sorted places of its objects. An object with no (at ...) atom is as an inert one: picked
+    only off a container the goal wants clear, and forgotten once off it."""
+
+    def __init__(self, spec):
+        target = dict(spec.at)
+        self.clear = spec.clear
+        self.label = [target.get(o, -1) for o in range(len(OBJECT_INDEX))]
+
+    def key(self, s) -> tuple:
+        groups: dict[int, list[int]] = {}
+        for o, c in enumerate(s.where):
+            free = self.label[o] < 0 and c >= 0 and not self.clear >> c & 1
+            groups.setdefault(self.label[o], []).append(N_CONTAINERS if free else c)
+        return (s.robot, *(tuple(sorted(groups[k])) for k in sorted(groups)))
+
+    def allows(self, s, action) -> bool:
+        verb = action[0]
+        if verb == "pick" and self.label[OBJECT_INDEX[action[1]]] < 0:
+            return bool(self.clear >> CONTAINER_INDEX[action[2]] & 1)
+        return verb in ("move", "pick", "place")
+
+
+def _flags_hold(spec, s) -> bool:
+    """Whether every atom of ``spec`` but (at ...), (clear ...) and (hand-free) holds in s."""
+    return not (
+        spec.water & ~s.water
+        or spec.coffee & ~s.coffee
+        or spec.empty & (s.water | s.coffee)
+        or spec.clean & s.dirty
+        or spec.dirty & ~s.dirty
+        or (spec.sandwich and not s.sandwich)
+        or (spec.fruit and not s.fruit)
+        or (spec.machine is not None and spec.machine != s.machine_water)
+    )
+
+
 class _Plain:
     """No reduction: the key is the state, every applicable action is allowed."""
 
@@ -293,9 +335,21 @@ class _Plain:
         return True
 
 
+def _dead(spec, s) -> bool:
+    """No action removes coffee: a goal that wants water in, or nothing in, a vessel holding
+    coffee is out of reach."""
+    return bool((spec.water | spec.empty) & s.coffee)
+
+
+def _reduction(spec, state):
+    """:class:`_Positions` where it applies, else :class:`_Reduction`."""
+    return _Positions(spec) if _flags_hold(spec, state) else _Reduction(spec)
+
+
 class ReferencePlanner:
     """Exact A* with :func:`lower_bound` over the env's own simulator; ``max_nodes`` caps the
-    expansions (then OUT_OF_MEMORY); ``reduce``: search the keys of :class:`_Reduction`."""
+    expansions (then OUT_OF_MEMORY); ``reduce``: search the keys of :class:`_Positions` where
+    it applies, else of :class:`_Reduction`."""
 
     name = "python"
     capabilities = Capability.SOLVE
@@ -311,11 +365,15 @@ class ReferencePlanner:
         return f"ReferencePlanner(max_nodes={self.max_nodes}, reduce={self.reduce})"
 
     def solve(self, env: PlanningEnv, state: Hashable, goal: Goal) -> PlanResult:
-        """Optimal plan by A* with :func:`lower_bound` (with the env's ``move_cost``); each
+        """Optimal plan by A* with :func:`lower_bound` (with the env's ``move_cost``), states
+        from which :func:`_dead` says the goal is out of reach left out; each
         key is expanded at most once: the estimate is consistent (every action lowers it by at
         most its own cost) and the same for states with one key (it reads no inert object)."""
         t0 = time.perf_counter()
-        red = _Reduction(env.goal_spec(goal)) if self.reduce else _Plain()
+        spec = env.goal_spec(goal)
+        red = _reduction(spec, state) if self.reduce else _Plain()
+        if _dead(spec, state):
+            return PlanResult(Status.UNSOLVABLE, stats={"expanded": 0})
         tie = itertools.count()
         k0 = red.key(state)
         best: dict = {k0: 0}
@@ -340,6 +398,8 @@ class ReferencePlanner:
                 if not red.allows(s, action):
                     continue
                 t, c = env.apply(s, action)
+                if _dead(spec, t):
+                    continue
                 kt = red.key(t)
                 if g + c < best.get(kt, g + c + 1):
                     best[kt], parent[kt], rep[kt] = g + c, (k, action), t
