@@ -242,3 +242,17 @@ def test_from_a_state_holding_a_block(env):
     trace = validate(env, held, result.actions, goal)
     assert trace.cost == result.cost and trace.end.held == -1
     assert all(a[0] != "pick" or a[1] != env.blocks[0].name for a in result.actions[:1])
+
+
+def test_costs_beyond_32_bits_are_refused_by_name():
+    """Fast Downward adds costs in 32 bits: a problem whose action costs could overflow is
+    refused before it runs, naming the reason, rather than solved at a wrapped cost."""
+    env = type("E", (), {"seed": 7})()
+    domain = "(:action pick :effect (increase (total-cost) 100))"
+    ok = f"(:init (= (move-cost a b) {fdm.MAX_ACTION_COST}) (= (total-cost) 0))"
+    fdm.check_costs(env, domain, ok)
+    big = f"(:init (= (move-cost a b) {fdm.MAX_ACTION_COST + 1}))"
+    with pytest.raises(AntplanError, match=r"^environment 7: move costs too large for Fast Down"):
+        fdm.check_costs(env, domain, big)
+    with pytest.raises(AntplanError, match="largest 3,000,000,000"):
+        fdm.check_costs(env, "(increase (total-cost) 3000000000)", ok)

@@ -9,6 +9,7 @@ along an optimal plan, so that the slow oracles finish. Every native plan is rep
 from __future__ import annotations
 
 import dataclasses
+import json
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -21,6 +22,7 @@ from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.planners.native import NativePlanner, compile_env, state_row
 from antplan.domains.restaurant.planners.reference import ReferencePlanner
 from antplan.domains.restaurant.state import State
+from antplan.domains.restaurant.tasks import Task
 from antplan.planning import cost_matrix, solve_many
 from antplan.planning.fast_downward import LMCUT, FastDownward
 from antplan.planning.simulate import simulate, validate
@@ -171,8 +173,8 @@ def test_resource_limits_and_options(native):
     """A search stops at its memory or time limit (never at a node count), and says which."""
     env = DOMAIN.generate(7)
     s = env.sample_states(1)[0]
-    far = dataclasses.replace(s, where=tuple((o * 5) % 13 for o in range(m.N_OBJECTS)))
-    goal = env.state_goal(far)
+    where = tuple((o * 5) % 13 for o in range(m.N_OBJECTS))
+    goal = env.state_goal(dataclasses.replace(s, where=where, dirty=0))  # all move, washed
     r = native.solve(env, s, goal)
     assert r.solved and r.stats["expanded"] > 256 and r.stats["peak_bytes"] > 2 << 20
     r = NativePlanner(memory_limit_mb=1).solve(env, s, goal)
@@ -244,6 +246,70 @@ def test_binding_validates_its_arrays():
         _restaurant.Problem(cost)
     with pytest.raises(ValueError, match="14 x 14"):
         _restaurant.Problem(np.zeros((13, 13), dtype=np.int64))
+
+
+# -- move costs at the env reader's bound -------------------------------------------------------
+def _scaled_env_file(tmp_path, per_move: int | None) -> tuple:
+    """Map 20005 with every move cost ``per_move``, or (None) its grid costs scaled so that
+    the largest is at most 10^9 (``MAX_MOVE_COST``, the most an env file may hold); read back
+    from JSON."""
+    from antplan.domains.restaurant.world import MAX_MOVE_COST, Env
+
+    env = DOMAIN.generate(20005, DOMAIN.default_config())
+    data = env.to_json()
+    cost = np.array(data["move_cost"], dtype=np.int64)
+    scaled = cost * (MAX_MOVE_COST // cost.max())
+    data["move_cost"] = (scaled if per_move is None else np.where(cost > 0, per_move, 0)).tolist()
+    path = tmp_path / f"moves-{per_move}.json"
+    path.write_text(json.dumps(data))
+    return path, Env.from_json(data)
+
+
+@pytest.mark.parametrize("per_move", [10**9, None])
+def test_move_costs_at_the_bound_are_solved_exactly(tmp_path, native, per_move):
+    """64-bit sums: plans of several 10^9 moves cost beyond 32 bits (the int32 tables of the
+    first planner made such plans unsolvable); the reduced reference (Python integers) agrees."""
+    _, env = _scaled_env_file(tmp_path, per_move)
+    reference = ReferencePlanner(max_nodes=40_000, reduce=True)
+    state, costs = State((m.TABLES[0],) * m.N_OBJECTS, m.START), []
+    for name in ("serve-water cup1 servingtable2", "clear servingtable1", "place bowl1 dishshelf"):
+        goal = Task.parse(name).goal()
+        want = reference.solve(env, state, goal)
+        assert want.solved and check_plan(env, native, state, goal) == want.cost
+        costs.append(want.cost)
+    assert max(costs) > 2**31  # beyond int32
+
+
+def test_issue_24_serve_fruit_at_the_bound(tmp_path, capsys):
+    """Issue 24: ``antplan plan`` on map 20005 with every move 10^9 said "unsolvable" for
+    serve-fruit servingtable3, and solved it at 3 x 10^8. With every move M (far above the sum
+    of any plan's other actions) the optimal plan makes the fewest moves n, then the cheapest
+    actions a, so its cost is n M + a with the same n and a for both."""
+    from antplan import cli
+
+    costs = []
+    for per_move in (3 * 10**8, 10**9):
+        path, _ = _scaled_env_file(tmp_path, per_move)
+        argv = ["plan", str(path), "--task", "serve-fruit servingtable3", "--backend", "native"]
+        assert cli.main([*argv, "--json"]) == 0
+        costs.append(json.loads(capsys.readouterr().out)["cost"])
+    moves, rest = divmod(costs[1] - costs[0], 10**9 - 3 * 10**8)
+    assert rest == 0 and moves > 0 and 0 < costs[1] - moves * 10**9 < 10**6
+
+
+@pytest.mark.fd
+@requires_fd
+def test_fast_downward_names_move_costs_too_large_for_it(tmp_path, capsys):
+    from antplan import cli
+
+    path, _ = _scaled_env_file(tmp_path, 10**9)
+    argv = ["plan", str(path), "--task", "serve-fruit servingtable3", "--backend", "fd"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(
+        "antplan: error: environment 20005: move costs too large for Fast Downward (largest "
+        "1,000,000,000;"
+    )
 
 
 # LM-cut is fast near the goal and on crowded clear tasks but times out on some recipes; the
