@@ -476,3 +476,35 @@ def test_policies_use_the_configured_backend_and_load_no_unneeded_model():
     )
     policies = ev.build_policies(cfg, cfg.policies)  # myopic needs no model: not loaded
     assert type(policies["myopic"].planner) is type(get_planner("python"))
+
+
+@requires_native
+def test_a_planner_limit_names_the_decision_and_keeps_the_finished_maps(tmp_path, monkeypatch):
+    """A search that reaches its memory limit on the second map stops the evaluation with
+    one line naming the map, sequence, policy, task and the limit; the first map's shard stays,
+    and the re-run plans only the second."""
+    from antplan.core.types import PlanResult, Status
+    from antplan.domains.restaurant.planners import native
+
+    cfg = ev.ExperimentConfig(
+        envs=(20000, 20002), sequences=1, length=2, policies=("myopic",), backend="native",
+        domain="restaurant", task_mix="family",
+    )  # fmt: skip
+    solve = native.NativePlanner.solve
+
+    def limited(self, env, state, goal):
+        if env.seed == 20001:
+            return PlanResult(Status.OUT_OF_MEMORY, stats={"message": self.limit_message(-2)})
+        return solve(self, env, state, goal)
+
+    monkeypatch.setattr(native.NativePlanner, "solve", limited)
+    want = (r"^environment 20001, sequence 0: policy myopic, task index 0 \(.*\): .*returned "
+            r"out-of-memory .*\(native planner: memory limit \(2048 MB\) reached\)$")  # fmt: skip
+    with pytest.raises(AntplanError, match=want):
+        run_evaluation(cfg, tmp_path, workers=1)
+    kept = shard_path(tmp_path, 20000)
+    before = kept.stat().st_mtime_ns
+    assert ev.prepare_results_folder(tmp_path, cfg) == [20001]
+    monkeypatch.setattr(native.NativePlanner, "solve", solve)
+    run_evaluation(cfg, tmp_path, workers=1)
+    assert kept.stat().st_mtime_ns == before and shard_path(tmp_path, 20001).is_file()

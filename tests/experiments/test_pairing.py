@@ -153,14 +153,14 @@ class Failing:
     def __call__(self, env, state, task):
         self.calls += 1
         if self.calls == 3:
-            raise AntplanError("native planner: search node limit (2000000) exceeded")
+            raise AntplanError("native planner: memory limit (2048 MB) reached")
         return make_planner("myopic", None, get_planner(CFG.backend))(env, state, task)
 
 
 def test_a_failing_decision_names_the_environment_policy_and_task(env):
     start, tasks = ev.sequence_setup(CFG, env, 0)
     want = (rf"^environment 20000: policy failing, task index 2 \({re.escape(str(tasks[2]))}\): "
-            r"native planner: search node limit \(2000000\) exceeded$")  # fmt: skip
+            r"native planner: memory limit \(2048 MB\) reached$")  # fmt: skip
     with pytest.raises(AntplanError, match=want):
         ev.run_sequence(env, Failing(), start, tasks, None)
 

@@ -22,12 +22,14 @@ def has(planner: Planner, capability: Capability) -> bool:
 
 
 def solve_checked(planner: Planner, env: PlanningEnv, state: Hashable, goal: Goal) -> PlanResult:
-    """``planner.solve``, raising :class:`AntplanError` unless the result is SOLVED."""
+    """``planner.solve``, raising :class:`AntplanError` unless the result is SOLVED (with the
+    planner's message, e.g. the limit it reached)."""
     result = planner.solve(env, state, goal)
     if not result.solved or result.cost is None:
+        message = result.stats.get("message", "")
         raise AntplanError(
             f"environment {getattr(env, 'seed', '?')}: planner {planner.name} returned "
-            f"{result.status.value} for goal {goal}"
+            f"{result.status.value} for goal {goal}" + (f" ({message})" if message else "")
         )
     return result
 
