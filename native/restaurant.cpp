@@ -79,17 +79,18 @@
 //    from where that action happened, and distinct moves follow distinct actions. So the e_X
 //    arrivals at X cost at least the e_X cheapest of these sources, each used once: the start
 //    (robot's place, hand free), and every place, wash and make-coffee of the plan. Known
-//    sources: a *pure* kept object (one whose local goal asks nothing of it but where it is, so
-//    T_o is its pick, cheapest carry and place, or 0) that must move has a last place, at its
-//    goal container, or for one the goal does not place at a container it may end on (the
-//    nearest to X). Every other place of a pure object comes with a pick of it (before it, or,
-//    for the held object, after it) and the carries still reach the same end, so its
-//    projection costs at least T_o + 200 per such place (the held object must move, else this
-//    fails and the fallback below applies), and
-//    its washes and make-coffees are beyond T_o too (200, 50): so any other source costs at
-//    least min(enter[X] + 200, d(DW, X) + 200, d(CM, X) + 50), paid by that slack of T_o. Once
-//    some kept object is not pure its places are not bounded so, and any source costs
-//    enter[X] = min over places Y != X of d(Y, X) (an arrival at X comes from elsewhere).
+//    sources: a *paid* kept object, one whose every relaxed plan costs at least T_o + 200 for
+//    each place but its last (each place, when T_o = 0), + 200 per wash and + 50 per
+//    make-coffee, as LocalTable.paid says (a Dijkstra that subtracts those amounts; e.g. one that
+//    needs nothing but to move, or to be filled or drained on the way, and the held object
+//    only if it must move), that must move (T_o > 0) has a last place, at its goal container,
+//    or for one the goal does not place at a container it may end on (the nearest to X). The
+//    projection of the plan onto a paid object costs at least T_o, so its other places,
+//    washes and make-coffees are paid by that much of the projection's excess over T_o, which
+//    no other term of h counts: any other source costs at least min(enter[X] + 200,
+//    d(DW, X) + 200, d(CM, X) + 50). Once some kept object is not paid its places are not
+//    bounded so, and any source costs enter[X] = min over places Y != X of d(Y, X) (an arrival
+//    at X comes from elsewhere).
 //    Arrivals at different containers are different moves (and taking each container's
 //    cheapest sources on its own, sharing them, only lowers the sum), and no empty-handed move
 //    is in any T_o: entries = sum over X of those costs, and the empty-handed travel is at least
@@ -225,6 +226,38 @@ std::vector<LocalEdge> local_edges(const Problem& p, int o, const LocalGoal& g,
   return edges;
 }
 
+using Reverse = std::vector<std::pair<int, int64_t>>;  // (from, cost) by target (CSR)
+
+//! Backward Dijkstra over the local edges: each state's least `init(goal) + sum of
+//! cost(from, to, c)` over paths to a goal state.
+template <class Init, class Cost>
+std::vector<int64_t> backward(const std::vector<int>& start, const Reverse& rev,
+                              const std::vector<int>& goals, Init init, Cost cost) {
+  std::vector<int64_t> dist(kLocal, kInf);
+  using QE = std::pair<int64_t, int>;
+  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q;
+  for (int u : goals) {
+    dist[size_t(u)] = std::min(dist[size_t(u)], init(u));
+    q.emplace(dist[size_t(u)], u);
+  }
+  while (!q.empty()) {
+    const auto [du, u] = q.top();
+    q.pop();
+    if (du > dist[size_t(u)]) continue;
+    for (int i = start[size_t(u)]; i < start[size_t(u) + 1]; ++i) {
+      const auto [v, c] = rev[size_t(i)];
+      const int64_t dv = du + cost(v, u, c);
+      if (dv < dist[size_t(v)]) {
+        dist[size_t(v)] = dv;
+        q.emplace(dv, v);
+      }
+    }
+  }
+  return dist;
+}
+
+inline int64_t held_of(int local) { return local >> 5 & 1; }
+
 std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const LocalGoal& g) {
   // Reverse edges in one flat array (CSR by target): the tables are built on the Python
   // thread that compiles a goal, so this is latency the caller sees.
@@ -233,36 +266,31 @@ std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const Loc
   std::vector<int> start(kLocal + 1, 0);
   for (const LocalEdge& e : edges) ++start[size_t(e.to) + 1];
   for (int i = 0; i < kLocal; ++i) start[size_t(i) + 1] += start[size_t(i)];
-  std::vector<std::pair<int, int64_t>> rev(edges.size());
+  Reverse rev(edges.size());
   {
     std::vector<int> fill(start.begin(), start.end() - 1);
     for (const LocalEdge& e : edges) rev[size_t(fill[size_t(e.to)]++)] = {e.from, e.c};
   }
   auto t = std::make_shared<LocalTable>();
-  t->cost.assign(kLocal, kInf);
-  t->stay.assign(kLocal, 0);
-  using QE = std::pair<int64_t, int>;
-  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q;
-  std::vector<int> stack;
-  for (int u : goals) {
-    t->cost[size_t(u)] = 0;
-    q.emplace(0, u);
-    t->stay[size_t(u)] = 1;
-    stack.push_back(u);
-  }
-  while (!q.empty()) {
-    const auto [du, u] = q.top();
-    q.pop();
-    if (du > t->cost[size_t(u)]) continue;
-    for (int i = start[size_t(u)]; i < start[size_t(u) + 1]; ++i) {
-      const auto [v, c] = rev[size_t(i)];
-      if (du + c < t->cost[size_t(v)]) {
-        t->cost[size_t(v)] = du + c;
-        q.emplace(du + c, v);
-      }
-    }
+  t->cost = backward(start, rev, goals, [](int) { return int64_t(0); },
+                     [](int, int, int64_t c) { return c; });
+  // paid: U = 200 + min over plans of (cost - 200 x places - 200 x washes - 50 x coffees),
+  // by Dijkstra on the reduced costs c' + phi(from) - phi(to) >= 0, where c' is c - 200 for a
+  // place, c - c = 0 for a wash or make-coffee (the only costly steps of a placed object), and
+  // phi = 100 while held: pick and place both reduce to 0, only the steps while held keep their
+  // cost, and U(v) = 200 + R(v) - phi(v).
+  const std::vector<int64_t> reduced = backward(
+      start, rev, goals, [](int u) { return 100 * held_of(u); },
+      [](int v, int u, int64_t c) { return held_of(v) && held_of(u) ? c : 0; });
+  t->paid.assign(kLocal, 0);
+  for (int v = 0; v < kLocal; ++v) {
+    const int64_t tv = t->cost[size_t(v)], uv = 200 + reduced[size_t(v)] - 100 * held_of(v);
+    t->paid[size_t(v)] = tv < kInf && (tv > 0 ? uv >= tv : uv >= 200);
   }
   // stay: the goal reachable by edges that keep the position (no carry move).
+  t->stay.assign(kLocal, 0);
+  std::vector<int> stack(goals);
+  for (int u : goals) t->stay[size_t(u)] = 1;
   while (!stack.empty()) {
     const int u = stack.back();
     stack.pop_back();
@@ -384,6 +412,7 @@ CompiledGoal::CompiledGoal(const Problem& p, const GoalSpec& sp) : spec(sp) {
       tables[o][v] = table_for(p, o, g);
       raw[o][v] = tables[o][v]->cost.data();
       stay[o][v] = tables[o][v]->stay.data();
+      paid[o][v] = tables[o][v]->paid.data();
     }
   }
 }
@@ -480,20 +509,9 @@ struct Search {
     return s;
   }
 
-  //! The kept objects whose local goal asks for more than where they are (top comment).
-  unsigned impure(const State& s, bool brew) const {
-    const GoalSpec& sp = g.spec;
-    unsigned k = (sp.clean & s.dirty) | (sp.dirty & ~s.dirty) | (sp.water & ~s.water) |
-                 (sp.empty & (s.water | s.coffee)) | (sp.coffee & ~s.coffee);
-    if (sp.sandwich && !s.sandwich) k |= 1u << BREAD | 1u << SPREAD | 1u << KNIFE;
-    if (sp.fruit && !s.fruit) k |= 1u << APPLE | 1u << BOWL | 1u << KNIFE;
-    if (brew) k |= 1u << GRINDS;
-    return k;
-  }
-
-  //! The empty-handed arrivals' bound of the top comment ("entries"); `moving`: the pure
+  //! The empty-handed arrivals' bound of the top comment ("entries"); `moving`: the paid
   //! kept objects that must move (their last place is a known source), or ~0u if some kept
-  //! object is not pure.
+  //! object is not paid.
   int64_t entries(const State& s, unsigned keep_mask, unsigned depart, unsigned moving) const {
     int leave[kContainers] = {};
     unsigned places = 0;
@@ -549,6 +567,7 @@ struct Search {
     const int v = g.allow_coffee && m > 0 ? 1 : 0;
     int64_t sum = 0;
     unsigned depart = 0, moving = 0;
+    bool unpaid = false;
     for (unsigned rest = kept; rest; rest &= rest - 1) {
       const int o = __builtin_ctz(rest);
       const int w = s.where[size_t(o)];
@@ -563,9 +582,9 @@ struct Search {
       sum += t;
       if (!held && !g.stay[o][vo][local]) depart |= 1u << o;
       if (t > 0) moving |= 1u << o;
+      if (!g.paid[o][vo][local]) unpaid = true;
     }
-    // A held object with nothing left to do may be put down once without a pick: not so paid.
-    if ((kept & impure(s, v == 1)) || (s.held >= 0 && !has(moving, s.held))) moving = ~0u;
+    if (unpaid) moving = ~0u;
     const int pours = std::max(0, m + (sp.machine == 1) - int(s.machine_water));
     sum += 150 * int64_t(pours);
     const int acq = popcount(sp.water & ~s.water) +

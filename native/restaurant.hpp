@@ -53,11 +53,12 @@ struct GoalSpec {
 };
 
 //! One object's relaxed costs over its 896 local states (restaurant.cpp): `cost` of its
-//! remaining own actions, and `stay`: whether its local goal is reachable without ever
-//! carrying it away from the container it stands on.
+//! remaining own actions; `stay`: whether its local goal is reachable without ever carrying it
+//! away from the container it stands on; `paid`: whether every relaxed plan costs at least
+//! `cost` + 200 per place beyond one (or, with `cost` 0, 200 per place).
 struct LocalTable {
   std::vector<int64_t> cost;
-  std::vector<uint8_t> stay;
+  std::vector<uint8_t> stay, paid;
 };
 struct TableCache;
 
@@ -83,6 +84,7 @@ struct CompiledGoal {
   std::shared_ptr<const LocalTable> tables[kObjects][2];
   const int64_t* raw[kObjects][2] = {};
   const uint8_t* stay[kObjects][2] = {};
+  const uint8_t* paid[kObjects][2] = {};
   CompiledGoal(const Problem& p, const GoalSpec& spec);
   int64_t table(int o, int v, int local) const { return raw[o][v][local]; }
 };
