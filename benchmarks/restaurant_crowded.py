@@ -13,7 +13,9 @@ failures), a seeded set of crowded states:
 
 and per state every one of the 41 tasks and ``--exact`` exact-state goals
 (``env.state_goal``, what ``plan_ends`` plans): candidates of random tasks from that state,
-``env.alternate_goal_states(..., "followup:1")``, as the oracle and A.P. plan them. Each goal is
+``env.alternate_goal_states(..., "followup:1")``, as the oracle and A.P. plan them, and the first
+leg of a preparation's plan (``env.stepping_stones``, at most 6 objects, toward 40 annealing
+proposals from the state, ``env.relocate``). Each goal is
 compiled first, then planned once with ``NativePlanner.solve`` (timed: search and plan), and
 the plan is replayed in the simulator at its cost (exit 1 otherwise, or if a search gives up).
 
@@ -83,8 +85,12 @@ def crowded(rng: np.random.Generator) -> State:
 
 
 def exact_goals(env, planner, state: State, rng: np.random.Generator, n: int) -> list:
-    """``n`` exact goals: candidates (followup:1) of random tasks from ``state``."""
-    out = []
+    """``n`` exact goals: candidates (followup:1) of random tasks from ``state``, and the
+    first leg (at most 6 objects) of a preparation's plan to 40 annealing proposals away."""
+    target = state if state.held < 0 else env.settle(state)
+    for _ in range(40):
+        target = env.relocate(target, rng)
+    out = [("exact: a preparation leg", env.state_goal(env.stepping_stones(state, target, 6)[0]))]
     for _ in range(4 * n):
         if len(out) >= n:
             break

@@ -79,18 +79,21 @@
 //    from where that action happened, and distinct moves follow distinct actions. So the e_X
 //    arrivals at X cost at least the e_X cheapest of these sources, each used once: the start
 //    (robot's place, hand free), and every place, wash and make-coffee of the plan. Known
-//    sources: a *paid* kept object, one whose every relaxed plan costs at least T_o + 200 for
-//    each place but its last (each place, when T_o = 0), + 200 per wash and + 50 per
-//    make-coffee, as LocalTable.paid says (a Dijkstra that subtracts those amounts; e.g. one that
-//    needs nothing but to move, or to be filled or drained on the way, and the held object
-//    only if it must move), that must move (T_o > 0) has a last place, at its goal container,
-//    or for one the goal does not place at a container it may end on (the nearest to X). The
-//    projection of the plan onto a paid object costs at least T_o, so its other places,
-//    washes and make-coffees are paid by that much of the projection's excess over T_o, which
-//    no other term of h counts: any other source costs at least min(enter[X] + 200,
-//    d(DW, X) + 200, d(CM, X) + 50). Once some kept object is not paid its places are not
-//    bounded so, and any source costs enter[X] = min over places Y != X of d(Y, X) (an arrival
-//    at X comes from elsewhere).
+//    sources: the last place of each kept object that must move (T_o > 0): at its goal
+//    container, or for one the goal does not place, at a container it may end on (the nearest
+//    to X). Any other source costs the plan more, beyond the one-object costs: let U_o be the
+//    least, over o's relaxed plans, of their cost - 200 per place - 200 per wash - 50 per
+//    make-coffee, + 200 (a Dijkstra that subtracts those amounts; LocalTable.free). The
+//    projection of the plan onto o costs at least U_o - 200 + 200 p + 200 w + 50 k (p places, w
+//    washes, k make-coffees), and h counts T_o of it; so o's places, washes and make-coffees,
+//    but for a set of them worth A_o = T_o - U_o + 200 (its last place among them, when it
+//    must move), are paid by the projection's excess over T_o, which no other term of h counts.
+//    Beyond the last place that is at most ceil((A_o - 200) / 200) more, + 1 for the one
+//    make-coffee a cup or mug can have (coffee never leaves it), or ceil(A_o / 200) (+ 1) when
+//    o need not move: LocalTable.free of them, taken as sources at enter[X] = min over places
+//    Y != X of d(Y, X) (an arrival at X comes from elsewhere). Every other source costs at
+//    least min(enter[X] + 200, d(DW, X) + 200, d(CM, X) + 50). An object that needs nothing
+//    but to move, or to be filled or drained on the way, has none free (U_o >= T_o).
 //    Arrivals at different containers are different moves (and taking each container's
 //    cheapest sources on its own, sharing them, only lowers the sum), and no empty-handed move
 //    is in any T_o: entries = sum over X of those costs, and the empty-handed travel is at least
@@ -206,15 +209,31 @@ struct LocalEdge {
   int64_t c;
 };
 
-//! Every local edge, and the goal states as the Dijkstra's sources.
+//! The flag bits (d w k s f, as in local_index) that o's local state can have or need: the
+//! others never change along o's local edges and are 0 in o's valid states, except the
+//! sandwich and fruit transients, which the table just repeats.
+unsigned live_bits(int o) {
+  unsigned b = 0;
+  if (has(kWashable, o)) b |= 16;
+  if (has(kFillable, o)) b |= 8;
+  if (has(kDrinkware, o) || o == GRINDS) b |= 4;
+  if (o == BREAD || o == SPREAD || o == KNIFE) b |= 2;
+  if (o == APPLE || o == BOWL || o == KNIFE) b |= 1;
+  return b;
+}
+
+//! Every local edge among the states whose dead bits (live_bits) are 0, and the goal states
+//! among them as the Dijkstra's sources.
 std::vector<LocalEdge> local_edges(const Problem& p, int o, const LocalGoal& g,
                                    std::vector<int>& goals) {
   std::vector<LocalEdge> edges;
   edges.reserve(kLocal * 16);
+  const unsigned dead = 31u & ~live_bits(o);
   for (int pos = 0; pos < kPlaces; ++pos)
     for (int held = 0; held < 2; ++held) {
       if (pos == kStart && !held) continue;
       for (int bits = 0; bits < 32; ++bits) {
+        if (bits & dead) continue;
         const int d = bits >> 4 & 1, w = bits >> 3 & 1, k = bits >> 2 & 1, s = bits >> 1 & 1,
                   f = bits & 1;
         const int u = local_index(pos, held, d, w, k, s, f);
@@ -235,7 +254,10 @@ std::vector<int64_t> backward(const std::vector<int>& start, const Reverse& rev,
                               const std::vector<int>& goals, Init init, Cost cost) {
   std::vector<int64_t> dist(kLocal, kInf);
   using QE = std::pair<int64_t, int>;
-  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q;
+  std::vector<QE> heap;
+  heap.reserve(rev.size() + goals.size());
+  std::priority_queue<QE, std::vector<QE>, std::greater<QE>> q(std::greater<QE>(),
+                                                                std::move(heap));
   for (int u : goals) {
     dist[size_t(u)] = std::min(dist[size_t(u)], init(u));
     q.emplace(dist[size_t(u)], u);
@@ -257,6 +279,19 @@ std::vector<int64_t> backward(const std::vector<int>& start, const Reverse& rev,
 }
 
 inline int64_t held_of(int local) { return local >> 5 & 1; }
+
+//! Fills the local states with dead bits set (local_edges) from the same state without them.
+void repeat_dead_bits(LocalTable& t, int o) {
+  const int dead = int(31u & ~live_bits(o));
+  if (!dead) return;
+  for (int v = 0; v < kLocal; ++v) {
+    if (!(v & dead)) continue;
+    const int u = v & ~dead;  // the flag bits are local_index's lowest five
+    t.cost[size_t(v)] = t.cost[size_t(u)];
+    t.stay[size_t(v)] = t.stay[size_t(u)];
+    t.free[size_t(v)] = t.free[size_t(u)];
+  }
+}
 
 std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const LocalGoal& g) {
   // Reverse edges in one flat array (CSR by target): the tables are built on the Python
@@ -282,10 +317,12 @@ std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const Loc
   const std::vector<int64_t> reduced = backward(
       start, rev, goals, [](int u) { return 100 * held_of(u); },
       [](int v, int u, int64_t c) { return held_of(v) && held_of(u) ? c : 0; });
-  t->paid.assign(kLocal, 0);
+  t->free.assign(kLocal, 0);
   for (int v = 0; v < kLocal; ++v) {
     const int64_t tv = t->cost[size_t(v)], uv = 200 + reduced[size_t(v)] - 100 * held_of(v);
-    t->paid[size_t(v)] = tv < kInf && (tv > 0 ? uv >= tv : uv >= 200);
+    if (tv >= kInf || reduced[size_t(v)] >= kInf) continue;
+    const int64_t rest = tv - uv + (tv > 0 ? 0 : 200);  // allowance beyond the last place
+    if (rest > 0) t->free[size_t(v)] = uint8_t((rest + 199) / 200 + has(kDrinkware, o));
   }
   // stay: the goal reachable by edges that keep the position (no carry move).
   t->stay.assign(kLocal, 0);
@@ -302,6 +339,7 @@ std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const Loc
       }
     }
   }
+  repeat_dead_bits(*t, o);
   return t;
 }
 
@@ -336,6 +374,10 @@ Problem::Problem(const int64_t* cost) : cache(std::make_shared<TableCache>()) {
     enter[x] = kInf;
     for (int y = 0; y < kPlaces; ++y)
       if (y != x) enter[x] = std::min(enter[x], d[y][x]);
+    // the least an unknown source of an empty-handed arrival at x costs (restaurant.cpp)
+    other[x] = enter[x] + kPlace + kPick;
+    if (x != DISHWASHER) other[x] = std::min(other[x], d[DISHWASHER][x] + kWash);
+    if (x != COFFEE_MACHINE) other[x] = std::min(other[x], d[COFFEE_MACHINE][x] + kCoffee);
   }
 }
 
@@ -412,7 +454,7 @@ CompiledGoal::CompiledGoal(const Problem& p, const GoalSpec& sp) : spec(sp) {
       tables[o][v] = table_for(p, o, g);
       raw[o][v] = tables[o][v]->cost.data();
       stay[o][v] = tables[o][v]->stay.data();
-      paid[o][v] = tables[o][v]->paid.data();
+      free[o][v] = tables[o][v]->free.data();
     }
   }
 }
@@ -509,10 +551,11 @@ struct Search {
     return s;
   }
 
-  //! The empty-handed arrivals' bound of the top comment ("entries"); `moving`: the paid
-  //! kept objects that must move (their last place is a known source), or ~0u if some kept
-  //! object is not paid.
-  int64_t entries(const State& s, unsigned keep_mask, unsigned depart, unsigned moving) const {
+  //! The empty-handed arrivals' bound of the top comment ("entries"): `moving`, the kept
+  //! objects that must move (their last place is a known source), and `unpaid` sources that
+  //! cost no more than their distance.
+  int64_t entries(const State& s, unsigned keep_mask, unsigned depart, unsigned moving,
+                  int unpaid) const {
     int leave[kContainers] = {};
     unsigned places = 0;
     for (unsigned rest = depart; rest; rest &= rest - 1) {
@@ -528,17 +571,17 @@ struct Search {
         const int o = __builtin_ctz(rest);
         if (has(g.end_ok[o], x) && (s.where[size_t(o)] != x || has(depart, o))) --n;
       }
-      if (n > 0) total += arrivals(s, x, n, moving);
+      if (n > 0) total += arrivals(s, x, n, moving, unpaid);
     }
     return total;
   }
 
   //! The least cost of n empty-handed arrivals at x (top comment).
-  int64_t arrivals(const State& s, int x, int n, unsigned moving) const {
-    if (moving == ~0u) return n * p.enter[x];
-    int64_t other = p.enter[x] + kPlace + kPick;
-    if (x != DISHWASHER) other = std::min(other, p.d[DISHWASHER][x] + kWash);
-    if (x != COFFEE_MACHINE) other = std::min(other, p.d[COFFEE_MACHINE][x] + kCoffee);
+  int64_t arrivals(const State& s, int x, int n, unsigned moving, int unpaid) const {
+    const int64_t other = p.other[x];
+    int64_t total = std::min(n, unpaid) * p.enter[x];  // the cheapest any source can be
+    n -= std::min(n, unpaid);
+    if (n == 0) return total;
     int64_t cost[kObjects + 1];
     int k = 0;
     if (s.held < 0 && s.robot != x) cost[k++] = p.d[s.robot][x];
@@ -547,8 +590,8 @@ struct Search {
       const int64_t c = at >= 0 ? (at == x ? kInf : p.d[at][x]) : g.near_open[x];
       if (c < other) cost[k++] = c;
     }
+    if (n == 1) return total + (k ? *std::min_element(cost, cost + k) : other);
     std::sort(cost, cost + k);
-    int64_t total = 0;
     for (int i = 0; i < n; ++i) total += i < k ? cost[i] : other;
     return total;
   }
@@ -567,7 +610,7 @@ struct Search {
     const int v = g.allow_coffee && m > 0 ? 1 : 0;
     int64_t sum = 0;
     unsigned depart = 0, moving = 0;
-    bool unpaid = false;
+    int unpaid = 0;
     for (unsigned rest = kept; rest; rest &= rest - 1) {
       const int o = __builtin_ctz(rest);
       const int w = s.where[size_t(o)];
@@ -582,9 +625,8 @@ struct Search {
       sum += t;
       if (!held && !g.stay[o][vo][local]) depart |= 1u << o;
       if (t > 0) moving |= 1u << o;
-      if (!g.paid[o][vo][local]) unpaid = true;
+      unpaid += g.free[o][vo][local];
     }
-    if (unpaid) moving = ~0u;
     const int pours = std::max(0, m + (sp.machine == 1) - int(s.machine_water));
     sum += 150 * int64_t(pours);
     const int acq = popcount(sp.water & ~s.water) +
@@ -601,7 +643,7 @@ struct Search {
         approach = std::min(approach, p.d[s.robot][s.where[size_t(__builtin_ctz(rest))]]);
       if (approach >= kInf) return -1;
     }
-    return sum + std::max(approach, depart ? entries(s, kept, depart, moving) : 0);
+    return sum + std::max(approach, depart ? entries(s, kept, depart, moving, unpaid) : 0);
   }
 
   //! Calls out(container, step, action cost, successor) for every macro step from s.
@@ -798,7 +840,7 @@ class Budget {
 template <class T>
 bool push(std::vector<T>& v, const T& x, Budget& budget) {
   if (v.size() == v.capacity()) {
-    const size_t cap = std::max<size_t>(64, v.capacity() * 2);
+    const size_t cap = std::max<size_t>(256, v.capacity() * 2);
     if (!budget.grow(int64_t(v.capacity() * sizeof(T)), int64_t(cap * sizeof(T)))) return false;
     v.reserve(cap);
   }

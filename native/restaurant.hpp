@@ -54,17 +54,18 @@ struct GoalSpec {
 
 //! One object's relaxed costs over its 896 local states (restaurant.cpp): `cost` of its
 //! remaining own actions; `stay`: whether its local goal is reachable without ever carrying it
-//! away from the container it stands on; `paid`: whether every relaxed plan costs at least
-//! `cost` + 200 per place beyond one (or, with `cost` 0, 200 per place).
+//! away from the container it stands on; `free`: how many of its places, washes and
+//! make-coffees beyond its last place the one-object cost may already pay for.
 struct LocalTable {
   std::vector<int64_t> cost;
-  std::vector<uint8_t> stay, paid;
+  std::vector<uint8_t> stay, free;
 };
 struct TableCache;
 
 struct Problem {
   int64_t d[kPlaces][kPlaces];
   int64_t enter[kContainers];             // least move cost into each container
+  int64_t other[kContainers];             // least cost of an unknown arrival source (.cpp)
   std::shared_ptr<TableCache> cache;      // local tables by local goal (restaurant.cpp)
   explicit Problem(const int64_t* cost);  // validates (std::invalid_argument)
 };
@@ -84,7 +85,7 @@ struct CompiledGoal {
   std::shared_ptr<const LocalTable> tables[kObjects][2];
   const int64_t* raw[kObjects][2] = {};
   const uint8_t* stay[kObjects][2] = {};
-  const uint8_t* paid[kObjects][2] = {};
+  const uint8_t* free[kObjects][2] = {};
   CompiledGoal(const Problem& p, const GoalSpec& spec);
   int64_t table(int o, int v, int local) const { return raw[o][v][local]; }
 };
