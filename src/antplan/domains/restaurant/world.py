@@ -136,11 +136,11 @@ def _loads(state: State) -> list[int]:
 
 RELOCATE_CAPACITY = 5
 """Most objects annealing's proposals and the alternate goal states leave on one container.
-The follow-up has no limit; ours keeps the exact planner's tasks (``clear`` above all) within
-its node limit: with the paper-scale estimator, unlimited annealing piles 8-9 of the 12
-objects on one container, where the optimal plan of ``clear`` exceeds 2 million expansions
-(7 objects take seconds, 5 milliseconds), and Alg. 1's candidates of a ``clear`` can stack
-every cleared object on one container. Random start states hold at most 2 per container
+The follow-up has no limit. Ours was set when the exact planner had a node limit that a
+``clear`` of 8-9 objects on one container exceeded (unlimited annealing with the paper-scale
+estimator piles that many); the planner now plans all 12 on one container in milliseconds
+(docs/restaurant.md), and the capacity stays because it shapes the candidates and the
+preparations of the recorded results. Random start states hold at most 2 per container
 (``max_objects``)."""
 
 
@@ -387,8 +387,7 @@ class Env:
         (``alg1``, ``followup:K``, ``wide:K``: :mod:`~antplan.domains.restaurant.candidates`);
         at most ``limit`` states, the plan's end state first, and no other that stacks more
         than :data:`RELOCATE_CAPACITY` objects on a container that holds fewer in the end state
-        (the exact planner's tasks from such a pile, ``clear`` above all, can exceed its node
-        limit)."""
+        (see there)."""
         from antplan.domains.restaurant.candidates import parse, widen
         from antplan.domains.restaurant.goals import alternate_goal_states, manipulated_objects
 
@@ -439,8 +438,8 @@ class Env:
     def stepping_stones(self, start: State, target: State, size: int) -> list[State]:
         """States from ``start`` to ``target`` (last; robot aside) that each change at most
         ``size`` objects' places or water (grouped by where they stand in ``start``), for
-        preparation's optimal legs: an exact plan for ~10 relocated objects at once runs out
-        of memory, legs of 6 take milliseconds. Dirt, the tank and the hand as ``target``."""
+        preparation's optimal legs: an exact plan for 10-12 relocated objects at once can take
+        seconds, legs of 6 milliseconds. Dirt, the tank and the hand as ``target``."""
         changed = [
             o
             for o in range(m.N_OBJECTS)
