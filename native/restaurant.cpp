@@ -322,7 +322,8 @@ std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const Loc
     const int64_t tv = t->cost[size_t(v)], uv = 200 + reduced[size_t(v)] - 100 * held_of(v);
     if (tv >= kInf || reduced[size_t(v)] >= kInf) continue;
     const int64_t rest = tv - uv + (tv > 0 ? 0 : 200);  // allowance beyond the last place
-    if (rest > 0) t->free[size_t(v)] = uint8_t((rest + 199) / 200 + has(kDrinkware, o));
+    if (rest > 0)
+      t->free[size_t(v)] = uint8_t(std::min<int64_t>(kMaxFree, (rest + 199) / 200 + has(kDrinkware, o)));
   }
   // stay: the goal reachable by edges that keep the position (no carry move).
   t->stay.assign(kLocal, 0);
@@ -340,6 +341,12 @@ std::shared_ptr<const LocalTable> build_table(const Problem& p, int o, const Loc
     }
   }
   repeat_dead_bits(*t, o);
+  t->packed.resize(kLocal);
+  for (int v = 0; v < kLocal; ++v) {
+    const int64_t c = std::min(t->cost[size_t(v)], kPackedInf);
+    const int64_t f = std::min<int64_t>(t->free[size_t(v)], kMaxFree);
+    t->packed[size_t(v)] = c | int64_t(t->stay[size_t(v)]) << 56 | f << 57;
+  }
   return t;
 }
 
@@ -452,9 +459,7 @@ CompiledGoal::CompiledGoal(const Problem& p, const GoalSpec& sp) : spec(sp) {
     for (int v = 0; v < (o == GRINDS ? 2 : 1); ++v) {
       g.want_cm = v == 1;
       tables[o][v] = table_for(p, o, g);
-      raw[o][v] = tables[o][v]->cost.data();
-      stay[o][v] = tables[o][v]->stay.data();
-      free[o][v] = tables[o][v]->free.data();
+      raw[o][v] = tables[o][v]->packed.data();
     }
   }
 }
@@ -620,12 +625,12 @@ struct Search {
       const int vo = o == GRINDS ? v : 0;
       const int local =
           local_index(pos, held, has(s.dirty, o), has(s.water, o), k, s.sandwich, s.fruit);
-      const int64_t t = g.table(o, vo, local);
-      if (t >= kInf) return -1;
+      const int64_t packed = g.table(o, vo, local), t = packed & kCostMask;
+      if (t >= kPackedInf) return -1;
       sum += t;
-      if (!held && !g.stay[o][vo][local]) depart |= 1u << o;
+      if (!held && !(packed >> 56 & 1)) depart |= 1u << o;
       if (t > 0) moving |= 1u << o;
-      unpaid += g.free[o][vo][local];
+      unpaid += int(packed >> 57);
     }
     const int pours = std::max(0, m + (sp.machine == 1) - int(s.machine_water));
     sum += 150 * int64_t(pours);
@@ -816,8 +821,13 @@ struct Entry {
   int32_t node;
 };
 
-// The open list's order: least f, then greatest g (deeper first), as a max-heap comparator.
-inline bool worse(const Entry& x, const Entry& y) { return x.f != y.f ? x.f > y.f : x.g < y.g; }
+// The open list's order: least f, then greatest g (deeper first), as a max-heap comparator
+// (a type, so that the heap's calls inline).
+struct Worse {
+  bool operator()(const Entry& x, const Entry& y) const {
+    return x.f != y.f ? x.f > y.f : x.g < y.g;
+  }
+};
 
 //! The byte budget of one search: growing an array counts its old and new copies.
 class Budget {
@@ -906,7 +916,7 @@ class AStar {
     if (h0 < 0) return r;
     if (!add(pack(s0), 0, h0, -1, s0.robot, Step{0, 0, 0, 0})) return stop(r, kMemoryLimit);
     while (!open_.empty()) {
-      std::pop_heap(open_.begin(), open_.end(), worse);
+      std::pop_heap(open_.begin(), open_.end(), Worse());
       const Entry e = open_.back();
       open_.pop_back();
       if (e.g > nodes_[size_t(e.node)].g) continue;  // stale entry
@@ -944,7 +954,7 @@ class AStar {
 
   bool push_open(const Entry& e) {
     if (!push(open_, e, budget_)) return false;
-    std::push_heap(open_.begin(), open_.end(), worse);
+    std::push_heap(open_.begin(), open_.end(), Worse());
     return true;
   }
 

@@ -55,11 +55,16 @@ struct GoalSpec {
 //! One object's relaxed costs over its 896 local states (restaurant.cpp): `cost` of its
 //! remaining own actions; `stay`: whether its local goal is reachable without ever carrying it
 //! away from the container it stands on; `free`: how many of its places, washes and
-//! make-coffees beyond its last place the one-object cost may already pay for.
+//! make-coffees beyond its last place the one-object cost may already pay for. `packed` holds
+//! all three in one word per state (what the search reads): cost | stay << 56 | free << 57.
 struct LocalTable {
   std::vector<int64_t> cost;
   std::vector<uint8_t> stay, free;
+  std::vector<int64_t> packed;
 };
+constexpr int64_t kPackedInf = int64_t(1) << 55;  // a packed cost at least this: unreachable
+constexpr int64_t kCostMask = (int64_t(1) << 56) - 1;
+constexpr int kMaxFree = 63;  // more free sources than arrivals (at most 12) change nothing
 struct TableCache;
 
 struct Problem {
@@ -83,10 +88,9 @@ struct CompiledGoal {
   bool impossible = false;    // no state satisfies the goal
   // tables[o][v]: object o's relaxed costs (v: the grinds' variant, see restaurant.cpp)
   std::shared_ptr<const LocalTable> tables[kObjects][2];
-  const int64_t* raw[kObjects][2] = {};
-  const uint8_t* stay[kObjects][2] = {};
-  const uint8_t* free[kObjects][2] = {};
+  const int64_t* raw[kObjects][2] = {};  // LocalTable::packed
   CompiledGoal(const Problem& p, const GoalSpec& spec);
+  //! The packed word of object o's local state (LocalTable::packed).
   int64_t table(int o, int v, int local) const { return raw[o][v][local]; }
 };
 
