@@ -102,6 +102,11 @@
 // which a local goal is unreachable (e.g. coffee never leaves a cup) or the tank cannot be dried.
 // h need not be consistent: a node whose g improves is reopened.
 //
+// Lazy estimates. A generated node is queued with h minus its entries term (admissible too:
+// Search::h_first); when it first reaches the top of the open list it gets the full h and, if
+// that raised its f, is queued again. A* stays optimal (every queued f is a lower bound), and
+// most generated nodes never reach the top, so few pay for the entries count.
+//
 // Limits. The search stops with kMemoryLimit before its node store, open list and hash table
 // together would exceed Limits::max_bytes (counting a growing array's old and new copies), and
 // with kTimeLimit after Limits::max_seconds (checked every 256 expansions); costs are int64
@@ -602,7 +607,12 @@ struct Search {
   }
 
   //! h(s) (top comment) or -1 for a dead end.
-  int64_t h(const State& s) const {
+  int64_t h(const State& s) const { return estimate<true>(s); }
+  //! h(s) without the entries term: cheaper, also admissible (the search's first estimate).
+  int64_t h_first(const State& s) const { return estimate<false>(s); }
+
+  template <bool Full>
+  int64_t estimate(const State& s) const {
     if (g.impossible) return -1;
     const GoalSpec& sp = g.spec;
     const unsigned dw_need = (sp.coffee & ~s.coffee) | (sp.dirty & kDrinkware & ~s.dirty);
@@ -628,6 +638,7 @@ struct Search {
       const int64_t packed = g.table(o, vo, local), t = packed & kCostMask;
       if (t >= kPackedInf) return -1;
       sum += t;
+      if (!Full) continue;
       if (!held && !(packed >> 56 & 1)) depart |= 1u << o;
       if (t > 0) moving |= 1u << o;
       unpaid += int(packed >> 57);
@@ -648,7 +659,8 @@ struct Search {
         approach = std::min(approach, p.d[s.robot][s.where[size_t(__builtin_ctz(rest))]]);
       if (approach >= kInf) return -1;
     }
-    return sum + std::max(approach, depart ? entries(s, kept, depart, moving, unpaid) : 0);
+    if (!Full || !depart) return sum + approach;
+    return sum + std::max(approach, entries(s, kept, depart, moving, unpaid));
   }
 
   //! Calls out(container, step, action cost, successor) for every macro step from s.
@@ -814,6 +826,7 @@ struct Node {
   int32_t parent;
   int8_t from;  // robot place before the macro step
   Step step;
+  bool full;  // h is the full estimate, not yet only Search::h_first
 };
 
 struct Entry {
@@ -915,12 +928,23 @@ class AStar {
     const int64_t h0 = search_.h(s0);
     if (h0 < 0) return r;
     if (!add(pack(s0), 0, h0, -1, s0.robot, Step{0, 0, 0, 0})) return stop(r, kMemoryLimit);
+    nodes_[0].full = true;
     while (!open_.empty()) {
       std::pop_heap(open_.begin(), open_.end(), Worse());
       const Entry e = open_.back();
       open_.pop_back();
-      if (e.g > nodes_[size_t(e.node)].g) continue;  // stale entry
-      const State s = unpack(nodes_[size_t(e.node)].key);
+      Node& n = nodes_[size_t(e.node)];
+      if (e.g > n.g) continue;  // stale entry
+      const State s = unpack(n.key);
+      if (!n.full) {  // lazy: the full estimate only for nodes that reach the top
+        n.full = true;
+        const int64_t hf = search_.h(s);
+        if (hf > n.h) {
+          n.h = hf;
+          if (!push_open(Entry{n.g + hf, n.g, e.node})) return stop(r, kMemoryLimit);
+          continue;
+        }
+      }
       if (satisfies(g, s)) {
         r.cost = e.g;
         if (want_plan) r.plan = extract(nodes_, e.node);
@@ -947,7 +971,7 @@ class AStar {
 
   bool add(const Key& k, int64_t g, int64_t h, int32_t parent, int8_t from, Step step) {
     const int32_t fresh = int32_t(nodes_.size());
-    if (!push(nodes_, Node{k, g, h, parent, from, step}, budget_)) return false;
+    if (!push(nodes_, Node{k, g, h, parent, from, step, false}, budget_)) return false;
     if (table_.find(nodes_, k, fresh, budget_) == -2) return false;
     return push_open(Entry{g + h, g, fresh});
   }
@@ -978,7 +1002,7 @@ class AStar {
         ok = push_open(Entry{g2 + n.h, g2, old});
         return;
       }
-      const int64_t h2 = search_.h(t);
+      const int64_t h2 = search_.h_first(t);
       if (h2 >= 0) ok = add(k, g2, h2, e.node, s.robot, step);
     });
     return ok;
