@@ -13,10 +13,17 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp)
-target_compile_options(_native PRIVATE -O3)
+nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp climb.cpp)
+# -ffp-contract=off: V_AP sums must round as numpy's elementwise products and additions do
+target_compile_options(_native PRIVATE -O3 -ffp-contract=off)
 install(TARGETS _native LIBRARY DESTINATION antplan)
 
 nanobind_add_module(_restaurant NB_STATIC restaurant_binding.cpp restaurant.cpp)
 target_compile_options(_restaurant PRIVATE -O3)
 install(TARGETS _restaurant LIBRARY DESTINATION antplan)
+
+# The SAGE estimator's inference kernel: fixed summation order, no fused multiply-add, so its
+# outputs have the same bits on any x86-64 (native/sage_infer.cpp).
+nanobind_add_module(_gnn NB_STATIC sage_infer.cpp)
+target_compile_options(_gnn PRIVATE -O3 -ffp-contract=off -fno-fast-math)
+install(TARGETS _gnn LIBRARY DESTINATION antplan)

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "climb.hpp"
 #include "planner.hpp"
 
 namespace nb = nanobind;
@@ -26,7 +27,7 @@ using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device:
 using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
-constexpr int kAbiVersion = 1;
+constexpr int kAbiVersion = 2;
 constexpr int64_t kDefaultMaxNodes = 5'000'000;
 
 struct PyProblem {
@@ -308,6 +309,96 @@ nb::tuple state_graph(F32Mat x_static, F32Mat place_xy, I64Mat static_links, int
                         nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(links, {E, 2}, ol));
 }
 
+//! Every goal's optimal plan from one state and its waypoints: (counts (G,) int32, -1 where
+//! unsolvable; rows (W, n_blocks + 1) int32: blocks then robot; costs (W,) int64; n_actions (W,)
+//! int32), the waypoints of goal 0 first.
+nb::tuple waypoints_many(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
+                         std::vector<const PyGoal*> goals, int64_t max_nodes) {
+  for (const PyGoal* g : goals) check_goal_owner(self, g);
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const std::string err = antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  const size_t n = blocks.size();
+  std::vector<int32_t> counts, rows, acts;
+  std::vector<int64_t> costs;
+  bool limit = false;
+  {
+    nb::gil_scoped_release release;
+    for (const PyGoal* g : goals) {
+      const antplan::Result r = antplan::solve(self.p, g->g, blocks.data(), robot, held, true, max_nodes);
+      limit = limit || r.cost == -2;
+      if (r.cost < 0) {
+        counts.push_back(-1);
+        continue;
+      }
+      const auto ways = antplan::waypoints(self.p, blocks, robot, held, r.macros);
+      counts.push_back(int32_t(ways.size()));
+      for (const antplan::Waypoint& w : ways) {
+        rows.insert(rows.end(), w.blocks.begin(), w.blocks.end());
+        rows.push_back(w.robot);
+        costs.push_back(w.cost);
+        acts.push_back(w.n_actions);
+      }
+    }
+  }
+  if (limit) throw std::runtime_error("search node limit exceeded");
+  auto vec = [](auto&& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    auto* d = new std::vector<T>(std::move(v));
+    nb::capsule o(d, [](void* q) noexcept { delete static_cast<std::vector<T>*>(q); });
+    return nb::ndarray<nb::numpy, T, nb::ndim<1>>(d->data(), {d->size()}, o);
+  };
+  return nb::make_tuple(vec(std::move(counts)), rows_array(std::move(rows), n + 1),
+                        vec(std::move(costs)), vec(std::move(acts)));
+}
+
+//! The exact V_AP of one environment's tasks with its memo (hill-climbing's fused path).
+struct PyOracle {
+  antplan::Oracle o;
+  nb::object keep;  // the Problem and the goals the oracle points into
+};
+
+PyOracle* make_oracle(nb::handle self_obj, const PyProblem& self,
+                      std::vector<const PyGoal*> goals, std::vector<double> probs,
+                      int64_t max_nodes, int64_t memo_states) {
+  if (goals.size() != probs.size() || goals.empty())
+    throw std::invalid_argument("oracle: one probability per goal, at least one goal");
+  if (max_nodes < 1 || memo_states < 1)
+    throw std::invalid_argument("oracle: max_nodes and memo_states must be positive");
+  nb::list keep;
+  keep.append(self_obj);
+  std::vector<const antplan::CompiledGoal*> compiled;
+  for (const PyGoal* g : goals) {
+    check_goal_owner(self, g);
+    compiled.push_back(&g->g);
+    keep.append(nb::find(g));
+  }
+  return new PyOracle{antplan::Oracle{&self.p, std::move(compiled), std::move(probs), max_nodes,
+                                      size_t(memo_states), {}},
+                      keep};
+}
+
+//! (initial value, trace (rounds,) float64, moves [(round, task, cost, n_actions, macros)],
+//! end blocks, end robot, end held) of _climb_exact from a state.
+nb::tuple climb(PyOracle& self, std::vector<int32_t> blocks, int robot, int held,
+                std::vector<int32_t> drawn) {
+  const antplan::Problem& p = *self.o.problem;
+  const std::string err = antplan::check_state(p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  antplan::ClimbResult r;
+  {
+    nb::gil_scoped_release release;
+    r = self.o.climb(blocks, robot, held, drawn);
+  }
+  nb::list moves;
+  for (const antplan::Move& mv : r.moves)
+    moves.append(nb::make_tuple(mv.round, mv.task, mv.cost, mv.n_actions, macro_list(mv.plan)));
+  auto* trace = new std::vector<double>(std::move(r.trace));
+  nb::capsule owner(trace, [](void* q) noexcept { delete static_cast<std::vector<double>*>(q); });
+  nb::ndarray<nb::numpy, double, nb::ndim<1>> tr(trace->data(), {trace->size()}, owner);
+  return nb::make_tuple(r.initial, tr, moves, int_tuple(r.blocks), r.robot, r.held);
+}
+
 }  // namespace
 
 NB_MODULE(_native, m) {
@@ -320,6 +411,21 @@ NB_MODULE(_native, m) {
 
   nb::class_<PyGoal>(m, "Goal", "A goal compiled for one Problem (create with Problem.goal).")
       .def_prop_ro("n_goal_blocks", [](const PyGoal& g) { return g.g.k; });
+
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const antplan::unsolvable_task& e) {
+      PyErr_SetString(PyExc_LookupError, e.what());
+    }
+  });
+
+  nb::class_<PyOracle>(m, "Oracle", "The exact V_AP of an environment's tasks (Problem.oracle).")
+      .def("climb", &climb, "blocks"_a, "robot"_a, "held"_a, "drawn"_a,
+           "Hill-climbing on the exact V_AP over the rounds' tasks `drawn` (prepare.py's\n"
+           "_climb_exact): (initial, trace, moves, end_blocks, end_robot, end_held); a task\n"
+           "unsolvable from some state raises LookupError('task J is unsolvable').")
+      .def_prop_ro("memo_size", [](const PyOracle& o) { return o.o.memo.size(); });
 
   nb::class_<PyProblem>(m, "Problem", "One environment compiled once (validated on creation).")
       .def("__init__",
@@ -361,6 +467,20 @@ NB_MODULE(_native, m) {
            "(cost, macros, end_blocks, end_robot, end_held).")
       .def("lower_bounds", &lower_bounds, "blocks"_a, "robot"_a, "held"_a, "goals"_a,
            "Admissible lower bounds of `costs` (the search heuristic), (states, goals) int64.")
+      .def(
+          "oracle",
+          [](nb::handle self_obj, std::vector<const PyGoal*> goals, std::vector<double> probs,
+             int64_t max_nodes, int64_t memo_states) {
+            return make_oracle(self_obj, nb::cast<const PyProblem&>(self_obj), std::move(goals),
+                               std::move(probs), max_nodes, memo_states);
+          },
+          "goals"_a, "probs"_a, "max_nodes"_a = kDefaultMaxNodes, "memo_states"_a = 100000,
+          "The exact V_AP of these goals with these probabilities (an Oracle).")
+      .def("waypoints_many", &waypoints_many, "blocks"_a, "robot"_a, "held"_a, "goals"_a,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Every goal's optimal plan from one state and its waypoints (after every place):\n"
+           "(counts (G,) int32, -1 unsolvable; rows (W, n_blocks + 1) int32; costs (W,) int64;\n"
+           "n_actions (W,) int32).")
       .def("solve_to_many", &solve_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
            "max_nodes"_a = kDefaultMaxNodes,
            "Optimal plans to many exact placements (rows of `targets`), costs and ends only:\n"

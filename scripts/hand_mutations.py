@@ -92,8 +92,8 @@ MUTATIONS = [
     HandMutation(
         "8. V_AP as a plain mean instead of weighted by P(tau)",
         "anticipation/cost.py",
-        "return np.asarray(costs, dtype=np.float64) @ task_probabilities(env)",
-        "return np.asarray(costs, dtype=np.float64).mean(axis=1)",
+        "weights = probs.tolist()",
+        "weights = [1.0 / len(probs)] * len(probs)",
         "tests/anticipation/test_cost_weights.py",
     ),
 ]

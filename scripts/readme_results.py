@@ -5,6 +5,12 @@
                                    # -> docs/results/summary-restaurant-paper.json
     python scripts/readme_results.py render                   # rewrite the blocks from them
     python scripts/readme_results.py render --check           # exit 1 if a block is stale
+    python scripts/readme_results.py check runs/paper         # a fresh run against its record
+
+``check RUN`` compares the record a fresh run would make with the committed one (the run's
+domain names it; ``--record PATH`` another), figure by figure and artifact by artifact (the
+data sets, the model, the results, Table I; digests of their bytes), and prints every figure
+that differs; exit status 0 when all agree, 1 otherwise. Timings are shown, never compared.
 
 A record gathers a ``reproduce`` folder's report/summary.json, timings.json, scale.json and
 model.quality.json; its default file follows the run's domain (``antplan.experiments.readme``,
@@ -24,6 +30,7 @@ from antplan.core.io import read_json, write_json_atomic, write_text_atomic
 from antplan.experiments.readme import (
     BLOCKS,
     RECORDS,
+    compare_records,
     make_record,
     read_text,
     record_key,
@@ -82,6 +89,22 @@ def _render(records: dict[str, dict], root: Path, check: bool) -> int:
     return 0
 
 
+def _check(run: Path, record: Path | None) -> int:
+    fresh = make_record(run)
+    path = record or _default_output(fresh)
+    committed = read_json(path)
+    t_old, t_new = committed.get("timings", {}), fresh["timings"]
+    times = ", ".join(f"{k} {t_old.get(k, 0):.0f} -> {v:.0f} s" for k, v in t_new.items())
+    print(f"timings (not compared): {times}")
+    differ = compare_records(committed, fresh)
+    for line in differ:
+        print(f"differs: {line}")
+    n = len(differ)
+    print(f"{run} against {path}: " + ("every figure and artifact agrees" if not n else
+                                        f"{n} figure{'s' if n > 1 else ''} differ"))  # fmt: skip
+    return 1 if n else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     sub = p.add_subparsers(dest="what", required=True)
@@ -104,8 +127,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     ren.add_argument("--root", type=Path, default=ROOT, help="the repository (default: this)")
     ren.add_argument("--check", action="store_true", help="only check; exit 1 if stale")
+    chk = sub.add_parser("check", help="compare a fresh run with the committed record")
+    chk.add_argument("run", type=Path, help="the fresh reproduce folder (e.g. runs/paper)")
+    chk.add_argument("--record", type=Path, help="the record to compare with (default: by domain)")
     args = p.parse_args(argv)
     try:
+        if args.what == "check":
+            return _check(args.run, args.record)
         if args.what == "record":
             record = make_record(args.run)
             output = args.output or _default_output(record)

@@ -14,7 +14,10 @@ class Plain:
     """``inner`` with only ``solve``, ``solve_many`` and ``cost_matrix``."""
 
     def __init__(self, inner):
-        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities
+        from antplan.core.types import Capability
+
+        basic = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
+        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities & basic
 
     def solve(self, env, state, goal):
         return self.inner.solve(env, state, goal)

@@ -335,11 +335,10 @@ def _loaded(monkeypatch, path, nan=(), target_scale=1.0):
     """``path`` as if loaded (in load_estimator's cache): a small model with the parameters
     ``nan`` set to NaN, and ``target_scale``. A checkpoint file cannot hold these (load_checkpoint
     refuses it as damaged): check_model is the guard for an estimator that got past it."""
-    from types import SimpleNamespace
-
     import torch
 
     from antplan.domains import get_domain
+    from antplan.learning.estimator import Estimator
     from antplan.learning.model import AntModel, ModelConfig
 
     model = AntModel(ModelConfig(in_features=get_domain("blockworld").graph.n_features, hidden=4))
@@ -347,9 +346,7 @@ def _loaded(monkeypatch, path, nan=(), target_scale=1.0):
         for n, w in model.named_parameters():
             if n in nan:
                 w.fill_(float("nan"))
-    monkeypatch.setitem(
-        ev._ESTIMATORS, path, SimpleNamespace(model=model, target_scale=target_scale)
-    )
+    monkeypatch.setitem(ev._ESTIMATORS, path, Estimator(model, target_scale=target_scale))
     return [n for n, _ in model.named_parameters() if n in nan]
 
 

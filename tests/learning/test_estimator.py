@@ -63,3 +63,53 @@ def test_batched_equals_one_at_a_time_and_naive():
     assert np.abs(batched - naive).max() <= tol
     assert np.abs(batched - chunked).max() <= tol
     assert est(env, []).shape == (0,)
+
+
+def test_native_kernel_torch_path_and_pyg_agree_and_the_kernel_ignores_batching():
+    """The paper's architecture runs on the native kernel; the torch dense path (forced) and
+    the PyG model give the same values up to float32 rounding, and the kernel's value of a
+    state has the same bits alone, in any batch and in any chunk (a fixed summation order)."""
+    torch.manual_seed(3)
+    model = AntModel(ModelConfig(hidden=20, pool="mean+add")).eval()
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(0.1 * torch.randn_like(p))
+    est = Estimator(model, target_scale=7.0)
+    assert est._native is not None
+    env = generate(8)
+    states = _states(env, 50, 8)
+    native = est(env, states)
+    alone = np.concatenate([est(env, [s]) for s in states])
+    assert np.array_equal(native, alone) and np.array_equal(native, est(env, states[::-1])[::-1])
+    kernel, est._native = est._native, None
+    torch_path = est(env, states)
+    est._native = kernel
+    ref = 7.0 * _pyg(model, env, states, False)
+    tol = 1e-5 * max(1.0, np.abs(ref).max())
+    assert np.abs(native - ref).max() <= tol and np.abs(torch_path - ref).max() <= tol
+    assert np.ptp(ref) > 1e-3
+
+
+def test_sage_shapes_are_the_model_parameters():
+    from antplan.learning.checkpoint import sage_shapes
+
+    for cfg in (ModelConfig(), ModelConfig(in_features=47, hidden=8, layers=4, pool="mean+add"),
+                ModelConfig(hidden=8, layers=3, widths=(16, 12, 8))):  # fmt: skip
+        model = AntModel(cfg)
+        assert {k: tuple(v.shape) for k, v in model.state_dict().items()} == sage_shapes(cfg)
+
+
+def test_a_loaded_sage_estimator_builds_no_pyg_model_until_asked(tmp_path):
+    from antplan.learning.checkpoint import save_checkpoint
+
+    torch.manual_seed(4)
+    model = AntModel(ModelConfig(hidden=8))
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, model, domain="blockworld", target_scale=2.0, robot=False, train={})
+    est = Estimator.load(path)
+    assert "model" not in vars(est._source)
+    env = generate(2)
+    states = _states(env, 5, 2)
+    fast = est(env, states)
+    assert "model" not in vars(est._source)  # still no PyG model: the kernel ran
+    assert np.abs(fast - est.naive(env, states)).max() <= 1e-4

@@ -10,13 +10,14 @@ from P(tau).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
 
 from antplan.core.domain import Env, State
 from antplan.core.errors import AntplanError
-from antplan.core.types import Planner
+from antplan.core.types import Goal, Planner
 from antplan.planning.base import cost_matrix
 
 
@@ -38,8 +39,50 @@ def draw_tasks(env: Env, rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def expected_cost(env: Env, costs: np.ndarray) -> np.ndarray:
-    """V_AP from per-task costs ``costs`` (N, T): ``costs @ P`` (Eq. 3), float64 (N,)."""
-    return np.asarray(costs, dtype=np.float64) @ task_probabilities(env)
+    """V_AP from per-task costs ``costs`` (N, T): sum_tau P(tau) cost (Eq. 3), float64 (N,).
+
+    Each row is summed in task order, one IEEE product and one addition per task (a loop over
+    columns, elementwise over rows), so a state's V_AP has the same bits whatever batch it is
+    computed in and on any machine; ``costs @ P`` would leave the order to the BLAS library,
+    which may change it with the batch's shape or the CPU. Native code that computes V_AP must
+    sum in this order too.
+    """
+    c = np.asarray(costs, dtype=np.float64)
+    probs = task_probabilities(env)
+    if c.ndim != 2 or c.shape[1] != len(probs):
+        raise AntplanError(
+            f"environment {env.seed}: expected task costs of shape (N, {len(probs)}), got {c.shape}"
+        )
+    weights = probs.tolist()
+    if c.shape[0] <= _FEW_ROWS:  # the same IEEE operations on Python floats: no array overhead
+        return np.array([_row_sum(row, weights) for row in c.tolist()], dtype=np.float64)
+    out = np.zeros(c.shape[0], dtype=np.float64)
+    for j, p in enumerate(weights):
+        out += c[:, j] * p
+    return out
+
+
+_FEW_ROWS = 4
+
+
+def _row_sum(row: list[float], weights: list[float]) -> float:
+    acc = 0.0
+    for c, p in zip(row, weights, strict=True):
+        acc += c * p
+    return acc
+
+
+_GOALS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def task_goals(env: Env) -> list[Goal]:
+    """The goal of every task of ``env``'s distribution, in ``env.tasks`` order (built once per
+    environment: the exact V_AP asks for them at every call)."""
+    goals = _GOALS.get(env)
+    if goals is None or len(goals) != len(env.tasks):
+        goals = [task.goal() for task, _ in env.tasks]
+        _GOALS[env] = goals
+    return list(goals)
 
 
 def task_costs(env: Env, states: Sequence[State], planner: Planner | None = None) -> np.ndarray:
@@ -50,7 +93,7 @@ def task_costs(env: Env, states: Sequence[State], planner: Planner | None = None
     task and state if any task is unsolvable (or the planner fails) from a state.
     """
     states = list(states)
-    goals = [task.goal() for task, _ in env.tasks]
+    goals = task_goals(env)
     if not goals:
         raise AntplanError(f"environment {env.seed}: has no task distribution")
     if planner is None:
@@ -100,3 +143,43 @@ def draw_sequence(env: Env, rng: np.random.Generator, n: int, mix: str = "ptau")
     if drawn is None:
         raise AntplanError(f"task mix 'family': the {env.domain} domain has no family mix")
     return np.asarray(drawn, dtype=np.int64)
+
+
+MEMO_STATES = 100_000
+"""Most states whose exact task costs :class:`ExactVAP` keeps per environment (then it starts
+over): about 20-33 MB of int64 rows."""
+
+
+class ExactVAP:
+    """The exact V_AP of Eq. 3 as an estimator: ``est(env, states) -> float64 (N,)``.
+
+    Task costs come from ``planner`` (None: each env's domain default backend), one
+    :func:`task_costs` batch per call for the states not met before; each state's row of task
+    costs is kept per environment (the oracles score the same states again and again), and
+    :func:`expected_cost` sums a row the same way in any batch, so a value never depends on
+    what was asked before. :meth:`rows` gives the task costs themselves.
+    """
+
+    exact = True
+
+    def __init__(self, planner: Planner | None = None, memo_states: int = MEMO_STATES):
+        self.planner = planner
+        self.memo_states = memo_states
+        self._memo: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+    def rows(self, env: Env, states: Sequence[State]) -> np.ndarray:
+        """V*_tau(s) of every state and task: int64 (N, T), as :func:`task_costs`."""
+        states = list(states)
+        memo = self._memo.get(env)
+        if memo is None or len(memo) > self.memo_states:
+            memo = self._memo[env] = {}
+        todo = list(dict.fromkeys(s for s in states if s not in memo))
+        if todo:
+            for s, row in zip(todo, task_costs(env, todo, self.planner), strict=True):
+                memo[s] = row
+        if not states:
+            return np.zeros((0, len(env.tasks)), dtype=np.int64)
+        return np.stack([memo[s] for s in states])
+
+    def __call__(self, env: Env, states: Sequence[State]) -> np.ndarray:
+        return expected_cost(env, self.rows(env, states))

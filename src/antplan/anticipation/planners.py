@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from antplan.anticipation.cost import ExactVAP, expected_cost, task_goals
 from antplan.core.candidates import ALG1, parse_generator
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
@@ -88,15 +89,8 @@ class Decision:
 
 def exact_estimator(planner: Planner | None = None) -> ValueEstimator:
     """The exact V_AP of Eq. 3 as an estimator, computed with ``planner`` (default: the env's
-    domain default backend); a cost-matrix capable planner answers each batch in one call."""
-    from antplan.anticipation.cost import anticipatory_cost
-
-    def v_ap(env: Env, states: Sequence[State]) -> np.ndarray:
-        return anticipatory_cost(env, states, planner)
-
-    v_ap.exact = True  # type: ignore[attr-defined]
-    v_ap.vap_backend = (planner,)  # type: ignore[attr-defined]  # this very V_AP: may prune
-    return v_ap
+    domain default backend): an :class:`~antplan.anticipation.cost.ExactVAP`."""
+    return ExactVAP(planner)
 
 
 @cache
@@ -188,29 +182,26 @@ def _bounded_exact(
     is then above the minimum, so the argmin and its ties are unchanged. None (compute them
     all) unless ``estimator`` is :func:`exact_estimator`'s and its planner has
     ``lower_bounds``."""
-    marked = getattr(estimator, "vap_backend", None)
-    if marked is None or len(states) < 3:
+    if not isinstance(estimator, ExactVAP) or len(states) < 3:
         return None
-    planner = _backend(marked[0], env)
+    planner = _backend(estimator.planner, env)
     bounds = getattr(planner, "lower_bounds", None)
     if bounds is None:
         return None
-    from antplan.anticipation.cost import expected_cost
-
-    matrix = np.asarray(bounds(env, states, [t.goal() for t, _ in env.tasks]), dtype=np.int64)
+    matrix = np.asarray(bounds(env, states, task_goals(env)), dtype=np.int64)
     key = costs + expected_cost(env, matrix)
     best, todo = np.inf, [0]
     for i in np.argsort(key, kind="stable").tolist():
         if i == 0:
             continue
         if todo and (len(todo) >= _BATCH or key[i] > best + _slack(best)):
-            best = min(best, _exact_rows(env, states, costs, matrix, todo, planner))
+            best = min(best, _exact_rows(env, states, costs, matrix, todo, estimator))
             todo = []
         if key[i] > best + _slack(best):
             break  # sorted: every later state's total is above the best too
         todo.append(i)
     if todo:
-        _exact_rows(env, states, costs, matrix, todo, planner)
+        _exact_rows(env, states, costs, matrix, todo, estimator)
     return expected_cost(env, matrix)  # the shape of the unpruned call: the same bits per row
 
 
@@ -223,11 +214,11 @@ def _slack(best: float) -> float:
     return 1e-9 * (1.0 + abs(best))
 
 
-def _exact_rows(env: Env, states, costs, matrix: np.ndarray, rows: list, planner) -> float:
+def _exact_rows(
+    env: Env, states, costs, matrix: np.ndarray, rows: list, estimator: ExactVAP
+) -> float:
     """Exact task costs of ``rows`` into ``matrix``; the least total among them."""
-    from antplan.anticipation.cost import expected_cost, task_costs
-
-    exact = task_costs(env, [states[i] for i in rows], planner)
+    exact = estimator.rows(env, [states[i] for i in rows])
     matrix[rows] = exact
     return float(np.min(costs[rows] + expected_cost(env, exact)))
 
@@ -244,7 +235,7 @@ def _bounds(planner: Planner) -> bool:
 def _prunes(planner: Planner, estimator: ValueEstimator) -> bool:
     """Whether the learned A.P. plans only the candidates that can decide its choice
     (:func:`_pruned_costs`: a planner with bounds, an estimator that does not plan itself)."""
-    return _bounds(planner) and getattr(estimator, "vap_backend", None) is None
+    return _bounds(planner) and not isinstance(estimator, ExactVAP)
 
 
 def _pruned_costs(
@@ -298,17 +289,14 @@ def _pruned_oracle(
     total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
     others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
     the node limit gets an infinite cost. None (plan them all) without those methods."""
-    marked = getattr(estimator, "vap_backend", None)
-    if marked is None or len(cands) < 3 or not _bounds(planner):
+    if not isinstance(estimator, ExactVAP) or len(cands) < 3 or not _bounds(planner):
         return None
-    vplanner = _backend(marked[0], env)
+    vplanner = _backend(estimator.planner, env)
     if getattr(vplanner, "end_bounds", None) is None:
         return None
-    from antplan.anticipation.cost import expected_cost, task_costs
-
-    goals = [t.goal() for t, _ in env.tasks]
+    goals = task_goals(env)
     costs = np.concatenate([[float(first[0])], planner.target_bounds(env, state, cands[1:])])
-    exact0 = task_costs(env, [env.settle(first[2])], vplanner)
+    exact0 = estimator.rows(env, [env.settle(first[2])])
     matrix = np.concatenate([exact0, vplanner.end_bounds(env, cands[1:], goals)]).astype(np.int64)
     key = costs + weight * expected_cost(env, matrix)
     plans: list = [first] + [None] * (len(cands) - 1)
@@ -318,7 +306,7 @@ def _pruned_oracle(
         matrix[i] = vplanner.lower_bounds(env, [settled], goals)[0]
         if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
             return None  # bounded at its actual end: no exact V_AP needed
-        matrix[i] = task_costs(env, [settled], vplanner)[0]
+        matrix[i] = estimator.rows(env, [settled])[0]
         return float(cost + weight * expected_cost(env, matrix[i : i + 1])[0])
 
     _branch_and_bound(planner, env, state, cands, costs, key, total)

@@ -24,11 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from antplan.anticipation.cost import draw_tasks
+from antplan.anticipation.cost import ExactVAP, draw_tasks, expected_cost, task_goals
 from antplan.core.domain import Env, State, Waypoint
 from antplan.core.errors import AntplanError
-from antplan.core.types import Action, Planner
-from antplan.planning.simulate import validate
+from antplan.core.types import Action, Capability, Planner
+from antplan.planning.base import has
+from antplan.planning.simulate import simulate, validate
 
 METHODS = ("hill-climb", "anneal")
 """The preparation methods of :func:`prepare` (the paper's, the follow-up's)."""
@@ -69,16 +70,21 @@ class _Block:
 def _plan_block(
     env: Env, state: State, tasks: Sequence[int], estimator, planner: Planner
 ) -> _Block:
-    """Plan every task of ``tasks`` from ``state``; score all their waypoints in one batch."""
+    """Plan every task of ``tasks`` from ``state``; score all their waypoints in one batch.
+
+    A planner with ``plan_waypoints`` gives the waypoints without the plans, which are then
+    planned on demand (:meth:`_Block.plan`: only the task of a move needs its actions)."""
     ways: dict[int, list[Waypoint]] = {}
     plans: dict[int, tuple[Action, ...]] = {}
-    for t in tasks:
-        result = planner.solve(env, state, env.tasks[t][0].goal())
-        if not result.solved:
-            raise AntplanError(
-                f"environment {env.seed}: task '{env.tasks[t][0]}' unsolvable while preparing"
-            )
-        plans[t] = tuple(tuple(a) for a in result.actions)
+    if has(planner, Capability.WAYPOINTS):
+        goals = task_goals(env)
+        found = planner.plan_waypoints(env, state, [goals[t] for t in tasks])
+        for t, w in zip(tasks, found, strict=True):
+            if w is None:
+                _unsolvable(env, t)
+            ways[t] = w
+    for t in tasks if not ways else ():
+        plans[t] = _plan(env, state, t, planner)
         ways[t] = env.waypoints(state, plans[t])
     flat = [w for t in tasks for w in ways[t]]
     est = np.asarray(estimator(env, [w.state for w in flat]), dtype=np.float64) if flat else []
@@ -91,6 +97,30 @@ def _plan_block(
             best_of[t] = (float(est[k + j]), j)
         k += n
     return _Block(plans, ways, best_of)
+
+
+def _unsolvable(env: Env, t: int):
+    raise AntplanError(
+        f"environment {env.seed}: task '{env.tasks[t][0]}' unsolvable while preparing"
+    )
+
+
+def _plan(env: Env, state: State, t: int, planner: Planner) -> tuple[Action, ...]:
+    """Task ``t``'s optimal plan from ``state``, as ``planner.solve`` finds it."""
+    result = planner.solve(env, state, task_goals(env)[t])
+    if not result.solved:
+        _unsolvable(env, t)
+    return tuple(tuple(a) for a in result.actions)
+
+
+def _prefix(env: Env, state: State, plan: tuple[Action, ...], way: Waypoint) -> tuple:
+    """The actions of ``plan`` up to ``way``; raises unless they reach it at its cost (the
+    waypoint may come from a batch that did not return the plan)."""
+    prefix = plan[: way.n_actions]
+    trace = simulate(env, state, prefix)
+    if trace.end != way.state or trace.cost != way.cost:
+        raise AntplanError(f"environment {env.seed}: a preparation waypoint is off its plan")
+    return prefix
 
 
 def prepare(
@@ -121,6 +151,8 @@ def prepare(
         planner = get_planner(domain=env.domain)
     rng = rng if rng is not None else np.random.default_rng(0)
     drawn = draw_tasks(env, rng, iterations)
+    if isinstance(estimator, ExactVAP):
+        return _climb_exact(env, state, estimator, drawn, planner)
     current = state
     current_est = float(np.asarray(estimator(env, [state]), dtype=np.float64)[0])
     initial = current_est
@@ -138,7 +170,9 @@ def prepare(
             if t in block.best_of and block.best_of[t][0] < current_est:
                 value, j = block.best_of[t]
                 way = block.ways[t][j]
-                actions += block.plans[t][: way.n_actions]
+                if t not in block.plans:
+                    block.plans[t] = _plan(env, current, t, planner)
+                actions += _prefix(env, current, block.plans[t], way)
                 cost += way.cost
                 current, current_est, moves = way.state, value, moves + 1
                 trace[i - 1] = current_est
@@ -148,6 +182,70 @@ def prepare(
         if not moved:
             break
     return Preparation(current, tuple(actions), cost, trace, initial, moves)
+
+
+def _climb_exact(
+    env: Env, state: State, estimator: ExactVAP, drawn: np.ndarray, planner: Planner
+) -> Preparation:
+    """:func:`prepare`'s hill-climbing on the exact V_AP, the same result with less work.
+
+    The rounds are taken one at a time (no block is planned ahead: only the rounds up to the
+    first improvement are needed, and a task met again before the state changes reuses its
+    answer), and a waypoint's exact V_AP is computed only where an admissible bound of it (the
+    V_AP of the estimator's planner's ``lower_bounds``) is below the current value: elsewhere it
+    cannot be below the current value, so it can be neither the best of its plan nor a move.
+    ``expected_cost`` sums a row the same way in any batch, so the values and the choice are
+    bit for bit those of the batched algorithm (tests/anticipation/test_prepare_exact.py)."""
+    from antplan.planning import get_planner
+
+    if has(planner, Capability.EXACT_CLIMB) and estimator.planner in (None, planner):
+        climb = planner.exact_climb(env, state, drawn)
+        actions = tuple(a for move in climb.moves for a in move.actions)
+        cost = sum(move.cost for move in climb.moves)
+        return Preparation(climb.state, actions, cost, climb.trace, climb.initial, len(climb.moves))
+    vplanner = estimator.planner or get_planner(domain=env.domain)
+    bounds = getattr(vplanner, "lower_bounds", None)
+    current = state
+    current_est = initial = float(estimator(env, [state])[0])
+    actions: list[Action] = []
+    cost, moves, i = 0, 0, 0
+    trace = np.empty(len(drawn), dtype=np.float64)
+    seen: dict[int, tuple | None] = {}
+    while i < len(drawn):
+        t = int(drawn[i])
+        if t not in seen:
+            seen[t] = _improvement(env, current, t, current_est, estimator, planner, bounds)
+        hit = seen[t]
+        if hit is not None:
+            value, way, plan = hit
+            actions += plan[: way.n_actions]
+            cost += way.cost
+            current, current_est, moves = way.state, value, moves + 1
+            seen = {}
+        trace[i] = current_est
+        i += 1
+    return Preparation(current, tuple(actions), cost, trace, initial, moves)
+
+
+def _improvement(
+    env: Env, state: State, t: int, value: float, estimator: ExactVAP, planner: Planner, bounds
+) -> tuple[float, Waypoint, tuple[Action, ...]] | None:
+    """(exact V_AP, waypoint, plan) of the lowest waypoint along task ``t``'s optimal plan from
+    ``state`` (the first of equals) if it is below ``value``, else None."""
+    plan = _plan(env, state, t, planner)
+    ways = env.waypoints(state, plan)
+    if not ways:
+        return None
+    if bounds is None:
+        need = list(range(len(ways)))
+    else:
+        lower = expected_cost(env, bounds(env, [w.state for w in ways], task_goals(env)))
+        need = [k for k in range(len(ways)) if lower[k] < value]
+    if not need:
+        return None
+    exact = estimator(env, [ways[k].state for k in need])
+    j = int(np.argmin(exact))
+    return (float(exact[j]), ways[need[j]], plan) if exact[j] < value else None
 
 
 # -- simulated annealing (the follow-up's preparation) ----------------------------------------

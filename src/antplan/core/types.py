@@ -105,6 +105,14 @@ class Capability(enum.Flag):
     COST_MATRIX = enum.auto()
     """``cost_matrix(env, states, goals) -> int64 (N, G)``: optimal costs of every goal from
     every state, -1 where unsolvable (no plans)."""
+    WAYPOINTS = enum.auto()
+    """``plan_waypoints(env, state, goals) -> list[list[Waypoint] | None]``: the waypoints
+    (:meth:`~antplan.core.domain.Env.waypoints`) of every goal's optimal plan from one state,
+    the plan ``solve`` finds (None where unsolvable), without the plans themselves."""
+    EXACT_CLIMB = enum.auto()
+    """``exact_climb(env, state, drawn) -> Climb``: preparation's hill-climbing on the exact
+    V_AP of the env's tasks over the rounds' task indices ``drawn``, fused (the same result as
+    :func:`antplan.anticipation.prepare.prepare` with the exact estimator on this planner)."""
 
 
 @runtime_checkable

@@ -633,7 +633,7 @@ def check_model(path: str) -> None:
     import torch
 
     est = load_estimator(path)
-    bad = [n for n, w in est.model.named_parameters() if not bool(torch.isfinite(w).all())]
+    bad = [n for n, w in est.parameters() if not bool(torch.isfinite(w).all())]
     if bad or not np.isfinite(est.target_scale):
         what = f"weights '{bad[0]}'" if bad else "target_scale"
         raise AntplanError(f"{path}: model {what} are not finite (NaN or infinite); retrain it")

@@ -30,7 +30,8 @@ SHORT = {**LABELS, "oracle-ap": "Oracle A.P.", "oracle-prep": "Oracle Prep + A.P
 
 
 def make_record(run: str | Path) -> dict[str, Any]:
-    """The record of a ``reproduce`` folder ``run`` (its summary, timings, scale, model quality)."""
+    """The record of a ``reproduce`` folder ``run``: its summary, timings, scale, model quality
+    and the SHA-256 digests of what the run made (:func:`artifacts`)."""
     run = Path(run)
     record: dict[str, Any] = {"record_version": RECORD_VERSION}
     for key, name in (
@@ -40,7 +41,68 @@ def make_record(run: str | Path) -> dict[str, Any]:
         ("model_quality", "model.quality.json"),
     ):
         record[key] = read_json(run / name)
+    record["artifacts"] = artifacts(run)
     return record
+
+
+def artifacts(run: str | Path) -> dict[str, str]:
+    """SHA-256 digests of a ``reproduce`` folder's products: each data set and the results
+    (over their shards' certified checksums, in order), the model file and Table I's CSV, so
+    that two runs can be compared byte for byte (:func:`compare_records`)."""
+    import hashlib
+
+    from antplan.anticipation.labels import dataset_checksums
+    from antplan.core.io import file_sha256
+    from antplan.experiments.evaluate import result_shards
+
+    run = Path(run)
+
+    def over(pairs) -> str:
+        h = hashlib.sha256()
+        for path, sha in pairs:
+            h.update(f"{Path(path).name} {sha}\n".encode())
+        return h.hexdigest()
+
+    out = {name: over(dataset_checksums(run / name)) for name in ("data/train", "data/test")}
+    out["model.pt"] = file_sha256(run / "model.pt")
+    out["results"] = over((p, file_sha256(p)) for p in result_shards(run / "results"))
+    out["report/table.csv"] = file_sha256(run / "report" / "table.csv")
+    return out
+
+
+_UNTIMED = ("seconds", "timings")
+"""Record fields that measure time, not results: never compared."""
+
+
+def compare_records(committed: Mapping[str, Any], fresh: Mapping[str, Any]) -> list[str]:
+    """Every figure of ``fresh`` that differs from ``committed`` (both records), one line each
+    (``path: committed -> fresh``); timings are left out, and a record without ``artifacts``
+    (made before they were recorded) is compared without them."""
+    out: list[str] = []
+    for key in ("scale", "summary", "model_quality", "artifacts"):
+        if key == "artifacts" and key not in committed:
+            continue
+        _diff(committed.get(key), fresh.get(key), key, out)
+    return out
+
+
+def _diff(a: Any, b: Any, path: str, out: list[str]) -> None:
+    if any(word in path.rsplit(".", 1)[-1] for word in _UNTIMED):
+        return
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in dict.fromkeys([*a, *b]):
+            _diff(a.get(k), b.get(k), f"{path}.{k}", out)
+    elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            name = x.get("planner", i) if isinstance(x, dict) else i
+            _diff(x, y, f"{path}[{name}]", out)
+    elif a != b:
+        out.append(f"{path}: {_short(a)} -> {_short(b)}")
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def record_key(record: Mapping[str, Any]) -> str:

@@ -17,6 +17,7 @@ give identical ``model.pt`` files.
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 import os
@@ -41,15 +42,40 @@ PATH_FIELDS = ("train", "val", "output", "cache_dir")
 
 @dataclass
 class Checkpoint:
-    """A loaded checkpoint: the model (eval mode) and what it needs at inference."""
+    """A loaded checkpoint: the model's shape and weights and what it needs at inference.
 
-    model: AntModel
+    :attr:`model` (eval mode) is built on first use: the weights of the paper's architecture
+    are checked against its parameter shapes at load (:func:`sage_shapes`), so a process that
+    only runs the native inference kernel never imports PyTorch Geometric."""
+
+    config: ModelConfig
+    state_dict: dict[str, torch.Tensor]
     domain: str
     target_scale: float
     robot: bool
     train: dict[str, Any]
     world: dict[str, Any] | None = None
     """World configuration JSON of the training data (None: an older checkpoint, unknown)."""
+
+    @functools.cached_property
+    def model(self) -> AntModel:
+        model = AntModel(self.config)
+        model.load_state_dict(self.state_dict, strict=True)
+        return model.eval()
+
+
+def sage_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:
+    """The parameter names and shapes of the paper's architecture (PyG's ``SAGEConv``:
+    ``lin_l`` with a bias, ``lin_r`` without; tests/learning compare them with the model's)."""
+    widths = [config.in_features, *config.layer_widths]
+    out: dict[str, tuple[int, ...]] = {}
+    for k, (a, b) in enumerate(zip(widths[:-1], widths[1:], strict=True)):
+        out[f"convs.{k}.lin_l.weight"] = (b, a)
+        out[f"convs.{k}.lin_l.bias"] = (b,)
+        out[f"convs.{k}.lin_r.weight"] = (b, a)
+    out["head.weight"] = (1, widths[-1] * (2 if config.pool == "mean+add" else 1))
+    out["head.bias"] = (1,)
+    return out
 
 
 def save_checkpoint(
@@ -142,14 +168,26 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         world = data.get("world")
         if world is not None and not isinstance(world, dict):
             raise AntplanError("field 'world': expected an object")
-        model = AntModel(config)
-        model.load_state_dict(data["state_dict"], strict=True)
+        state = data["state_dict"]
+        ck = Checkpoint(config, state, domain, scale, robot, train, world)
+        if config.arch == "sage":
+            _check_sage_weights(config, state)
+        else:
+            ck.model  # noqa: B018 - built now: a mismatch is a damaged checkpoint
     except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, AntplanError) as exc:
         raise AntplanError(f"{path}: damaged checkpoint ({first_line(exc)})") from None
-    model.eval()
-    return Checkpoint(
-        model=model, domain=domain, target_scale=scale, robot=robot, train=train, world=world
-    )
+    return ck
+
+
+def _check_sage_weights(config: ModelConfig, state: dict) -> None:
+    """Raise unless ``state`` holds exactly the paper's parameters with their shapes."""
+    want = sage_shapes(config)
+    missing, extra = sorted(set(want) - set(state)), sorted(set(state) - set(want))
+    if missing or extra:
+        raise AntplanError(f"state dict keys: missing {missing}, unexpected {extra}")
+    for key, shape in want.items():
+        if tuple(state[key].shape) != shape:
+            raise AntplanError(f"{key}: shape {tuple(state[key].shape)}, expected {shape}")
 
 
 #: Inclusive bounds of the model shape a checkpoint may ask for (a hand-edited width of 10^9

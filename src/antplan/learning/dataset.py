@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch_geometric.data import Data
 
 from antplan.anticipation.labels import (
     EnvLabels,
@@ -69,7 +68,10 @@ class GraphSet:
     def __len__(self) -> int:
         return len(self.y)
 
-    def __getitem__(self, g: int) -> Data:
+    def __getitem__(self, g: int):
+        """Graph ``g`` as a PyTorch Geometric ``Data``."""
+        from torch_geometric.data import Data
+
         n0, n1 = int(self.node_ptr[g]), int(self.node_ptr[g + 1])
         e0, e1 = int(self.edge_ptr[g]), int(self.edge_ptr[g + 1])
         extra = {} if self.edge_attr is None else {"edge_attr": self.edge_attr[e0:e1]}

@@ -12,6 +12,7 @@ loaded estimator only accepts envs of the domain it was trained on.
 
 from __future__ import annotations
 
+import functools
 import os
 import weakref
 from collections.abc import Sequence
@@ -22,14 +23,18 @@ import torch
 from antplan.core.domain import Env, GraphBatch, GraphEncoder, State
 from antplan.core.errors import AntplanError
 from antplan.domains import domain_of
-from antplan.learning.checkpoint import load_checkpoint
+from antplan.learning.checkpoint import Checkpoint, load_checkpoint
 from antplan.learning.dataset import kept_edge_attr
 from antplan.learning.fast import CHUNK, StaticStructure, fast_forward
-from antplan.learning.model import AntModel
+from antplan.learning.model import NEGATIVE_SLOPE, AntModel, ModelConfig
 
 
 class Estimator:
-    """A trained model plus its graph options and target scale; callable on (env, states)."""
+    """A trained model plus its graph options and target scale; callable on (env, states).
+
+    The paper's architecture runs on the native kernel (:func:`native_sage`) when it is built;
+    a loaded one then builds the PyG model only when something asks for :attr:`model` (its
+    torch paths, :meth:`naive`)."""
 
     def __init__(
         self,
@@ -39,7 +44,12 @@ class Estimator:
         threads: int | None = 1,
         domain: str | None = None,
     ):
-        self.model = model.eval()
+        model.eval()
+        self._source: AntModel | Checkpoint = model
+        self._setup(model.config, model.state_dict(), target_scale, robot, threads, domain)
+
+    def _setup(self, config, weights, target_scale, robot, threads, domain) -> None:
+        self.config = config
         self.domain = domain
         """The domain the model was trained on (None: any, e.g. an untrained model)."""
         self.target_scale = float(target_scale)
@@ -48,15 +58,33 @@ class Estimator:
         """torch intra-op threads during a call (default 1: callers parallelise over processes,
         and intra-op threads that spin on an oversubscribed machine are slower than one; None
         leaves torch's setting alone)."""
-        self._fast = fast_forward(self.model)
-        self._edges = self.model.config.edge_dim > 0
+        self._native = native_sage(config, weights)
+        self._edges = config.edge_dim > 0
         self._static: weakref.WeakKeyDictionary[Env, StaticStructure] = weakref.WeakKeyDictionary()
 
     @classmethod
     def load(cls, path: str | os.PathLike, threads: int | None = 1) -> Estimator:
         """Load a checkpoint written by ``antplan train`` (one-line AntplanError if unusable)."""
         ck = load_checkpoint(path)
-        return cls(ck.model, ck.target_scale, ck.robot, threads, domain=ck.domain)
+        est = cls.__new__(cls)
+        est._source = ck
+        est._setup(ck.config, ck.state_dict, ck.target_scale, ck.robot, threads, ck.domain)
+        return est
+
+    @property
+    def model(self) -> AntModel:
+        """The PyG model (eval mode) whose weights the estimator uses."""
+        return self._source if isinstance(self._source, AntModel) else self._source.model
+
+    def parameters(self) -> list[tuple[str, torch.Tensor]]:
+        """The model's parameters by name (from the checkpoint, without building the model)."""
+        if isinstance(self._source, AntModel):
+            return list(self._source.named_parameters())
+        return list(self._source.state_dict.items())
+
+    @functools.cached_property
+    def _fast(self):
+        return fast_forward(self.model)
 
     def _encoder(self, env: Env) -> GraphEncoder:
         """The graph encoder of ``env``'s domain, which must be the model's."""
@@ -79,6 +107,11 @@ class Estimator:
         if len(states) == 0:
             return np.zeros(0, dtype=np.float64)
         graphs = self._encoder(env).state_graphs(env, states, self.robot)
+        if self._native is not None:
+            src, dst = (np.ascontiguousarray(e, dtype=np.int64) for e in graphs.static_edges)
+            x = np.ascontiguousarray(graphs.x, dtype=np.float32)
+            dyn = np.ascontiguousarray(graphs.dynamic_edges, dtype=np.int64)
+            return self._native.forward(x, src, dst, dyn).astype(np.float64) * self.target_scale
         attr = self._edge_attr(env, graphs) if self._edges else None
         with torch.inference_mode(), _threads(self.threads):
             st = self._structure(env, graphs)
@@ -116,6 +149,38 @@ class Estimator:
                 f"{env.domain} graphs have {got}"
             )
         return attr
+
+
+def native_sage(config: ModelConfig, weights: dict[str, torch.Tensor]):
+    """The native inference kernel (native/sage_infer.cpp) loaded with a model's weights (its
+    ``state_dict``), for the paper's architecture; None for another one or without the
+    extension (then the torch path). Its outputs are the model's up to float32 rounding, with a
+    fixed summation order. The weights are copied: later changes to the model are not seen."""
+    if config.arch != "sage":
+        return None
+    try:
+        from antplan import _gnn
+    except ImportError:  # pragma: no cover - exercised only without a build
+        return None
+    if _gnn.abi_version() != _GNN_ABI:  # pragma: no cover - a stale build
+        return None
+
+    def f32(key: str) -> np.ndarray:
+        return np.ascontiguousarray(weights[key].detach().numpy(), dtype=np.float32)
+
+    layers = range(config.layers)
+    return _gnn.SageModel(
+        [f32(f"convs.{k}.lin_l.weight") for k in layers],
+        [f32(f"convs.{k}.lin_l.bias") for k in layers],
+        [f32(f"convs.{k}.lin_r.weight") for k in layers],
+        f32("head.weight").reshape(-1),
+        float(weights["head.bias"].reshape(-1)[0]),
+        config.pool == "mean+add",
+        NEGATIVE_SLOPE,
+    )
+
+
+_GNN_ABI = 1
 
 
 class _threads:

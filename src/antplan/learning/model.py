@@ -35,7 +35,6 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 from torch import nn
-from torch_geometric.nn import SAGEConv, TransformerConv, global_add_pool, global_mean_pool
 
 from antplan.core.errors import AntplanError
 
@@ -119,6 +118,8 @@ class AntModel(nn.Module):
     """Graphs -> one scalar per graph (the normalised anticipatory cost)."""
 
     def __init__(self, config: ModelConfig | None = None):
+        from torch_geometric.nn import SAGEConv, TransformerConv  # imported where a model is built
+
         super().__init__()
         self.config = config or ModelConfig()
         c = self.config
@@ -161,6 +162,8 @@ def readout(
     x: torch.Tensor, batch: torch.Tensor, num_graphs: int | None, pool: str
 ) -> torch.Tensor:
     """Graph vectors ``(G, H)`` (mean) or ``(G, 2H)`` (``[mean, sum]``) of node states ``x``."""
+    from torch_geometric.nn import global_add_pool, global_mean_pool
+
     mean = global_mean_pool(x, batch, num_graphs)
     if pool == "mean":
         return mean

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
+from antplan.core.domain import Waypoint
 from antplan.core.errors import AntplanError
 from antplan.core.types import Capability, Goal, PlanResult, Status
 from antplan.domains.blockworld.planners.macro import expand_macros
@@ -30,6 +32,7 @@ from antplan.domains.blockworld.world import Env, State
 REBUILD_HINT = (
     "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
 )
+ABI_VERSION = 2
 
 try:
     from antplan import _native
@@ -40,6 +43,9 @@ else:
     _IMPORT_ERROR = ""
     if not hasattr(_native, "Problem"):
         _IMPORT_ERROR = "antplan._native is an old placeholder build without the planner"
+        _native = None
+    elif _native.abi_version() != ABI_VERSION:  # pragma: no cover - a stale build
+        _IMPORT_ERROR = f"antplan._native has ABI {_native.abi_version()}, expected {ABI_VERSION}"
         _native = None
 
 _PROBLEM_KEY = "native.problem"
@@ -275,6 +281,70 @@ def task_targets(env: Env, task) -> np.ndarray:
     return out
 
 
+_ORACLE_KEY = "native.oracle"
+
+
+def exact_climb(env: Env, state: State, drawn: np.ndarray, max_nodes: int) -> Climb:
+    """:meth:`NativePlanner.exact_climb` (the env's oracle, with its memo, is kept in
+    ``env.memo``)."""
+    from antplan.anticipation.cost import task_goals, task_probabilities
+
+    oracle = env.memo.get(_ORACLE_KEY)
+    if oracle is None or oracle[0] != max_nodes:
+        handles = [compile_goal(env, g) for g in task_goals(env)]
+        probs = task_probabilities(env).tolist()
+        oracle = (max_nodes, compile_env(env).oracle(handles, probs, max_nodes))
+        env.memo[_ORACLE_KEY] = oracle
+    if not isinstance(state, State):
+        raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+    try:
+        initial, trace, moves, blocks, robot, held = oracle[1].climb(
+            state.blocks, state.robot, state.held, [int(t) for t in drawn]
+        )
+    except LookupError as exc:  # "task J is unsolvable"
+        task = env.tasks[int(str(exc).split()[1])][0]
+        raise AntplanError(
+            f"environment {env.seed}: task '{task}' unsolvable while preparing"
+        ) from None
+    except (ValueError, TypeError) as exc:
+        env.check_state(state)
+        raise AntplanError(f"state: {exc}") from None
+    except RuntimeError as exc:
+        raise AntplanError(f"native planner: {exc} ({max_nodes})") from None
+    steps = []
+    here = state
+    for _, task, cost, n_actions, macros in moves:
+        actions = expand_macros(env, here, macros)
+        if len(actions) != n_actions:  # the native count is the Python expansion's
+            raise AntplanError("native planner: a preparation move's action count disagrees")
+        here = env.plan_end(here, actions)
+        steps.append(ClimbMove(task, actions, cost))
+    end = State(blocks, robot, held)
+    if here != end:
+        raise AntplanError("native planner: the preparation's moves do not reach its state")
+    return Climb(end, float(initial), np.asarray(trace, dtype=np.float64), tuple(steps))
+
+
+@dataclass(frozen=True)
+class ClimbMove:
+    """One move of :meth:`NativePlanner.exact_climb`: task ``task``'s plan prefix and its cost."""
+
+    task: int
+    actions: tuple
+    cost: int
+
+
+@dataclass(frozen=True)
+class Climb:
+    """:meth:`NativePlanner.exact_climb`'s result: the prepared state, the initial value, the
+    value after every round and the moves."""
+
+    state: State
+    initial: float
+    trace: np.ndarray
+    moves: tuple[ClimbMove, ...]
+
+
 class NativePlan:
     """A native optimal plan from ``start``: ``cost``, the ``end`` state it reaches and its PDDL
     ``actions``, expanded from the macro steps only when first asked for."""
@@ -379,7 +449,13 @@ class NativePlanner:
     """The C++ exact planner behind the :class:`~antplan.core.types.Planner` protocol."""
 
     name = "native"
-    capabilities = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
+    capabilities = (
+        Capability.SOLVE
+        | Capability.SOLVE_MANY
+        | Capability.COST_MATRIX
+        | Capability.WAYPOINTS
+        | Capability.EXACT_CLIMB
+    )
 
     def __init__(self, max_nodes: int | None = None):
         mod = native_module()
@@ -443,6 +519,42 @@ class NativePlanner:
         """The myopic plan of ``task`` (goal ``goal``) and its first ``keep`` Alg. 1 candidates
         (at most ``limit``) in one native call: a :class:`NativeDecision`."""
         return NativeDecision(env, state, task, goal, limit, keep, self.max_nodes)
+
+    def plan_waypoints(
+        self, env: Env, state: State, goals: Sequence[Goal]
+    ) -> list[list[Waypoint] | None]:
+        """The waypoints of the plan :meth:`solve` finds for every goal (None: unsolvable), in
+        one native call; equal to ``env.waypoints(state, solve(...).actions)``."""
+        if not isinstance(state, State):
+            raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+        prob, handles = compile_env(env), [compile_goal(env, g) for g in goals]
+        try:
+            counts, rows, costs, acts = prob.waypoints_many(
+                state.blocks, state.robot, state.held, handles, self.max_nodes
+            )
+        except (ValueError, TypeError) as exc:
+            env.check_state(state)
+            raise AntplanError(f"state: {exc}") from None
+        except RuntimeError as exc:
+            raise AntplanError(f"native planner: {exc} ({self.max_nodes})") from None
+        n, k, out = len(state.blocks), 0, []
+        rows, costs, acts = rows.tolist(), costs.tolist(), acts.tolist()
+        for c in counts.tolist():
+            if c < 0:
+                out.append(None)
+                continue
+            out.append(
+                [Waypoint(State(tuple(r[:n]), r[n]), w, a) for r, w, a in
+                 zip(rows[k : k + c], costs[k : k + c], acts[k : k + c], strict=True)]
+            )  # fmt: skip
+            k += c
+        return out
+
+    def exact_climb(self, env: Env, state: State, drawn: np.ndarray) -> Climb:
+        """Hill-climbing on the exact V_AP of ``env``'s tasks from ``state`` over the rounds'
+        task indices ``drawn``, in one native call: :func:`antplan.anticipation.prepare.
+        _climb_exact`'s result, bit for bit (tests/anticipation/test_prepare_exact.py)."""
+        return exact_climb(env, state, drawn, self.max_nodes)
 
     cost_matrix = staticmethod(cost_matrix)
     solve_many_states = staticmethod(solve_many_states)
