@@ -7,7 +7,9 @@ Every policy runs the same task sequences of the first evaluation environments t
   ``solve_many`` and ``cost_matrix``, the estimator's torch path, the exact V_AP behind a plain
   callable without memo, so preparation takes the batched algorithm).
 Both must make the same decisions (costs, end states, preparation); the script fails otherwise.
-Prints one JSON line: per policy the seconds of each and their ratio, and the totals.
+Seconds are CPU seconds of this process (robust when other work shares the cores), after one
+untimed sequence per policy (imports, compiled goals, the torch path's model). Prints one JSON
+line: per policy the seconds of each and their ratio, and the totals.
 
     python benchmarks/evaluate_speed.py --model runs/paper/model.pt [--envs 2] [--sequences 10]
 """
@@ -81,13 +83,16 @@ def run(cfg, env_seeds, policies) -> tuple[dict, dict]:
 
     seconds = dict.fromkeys(policies, 0.0)
     seen = {}
+    warm = cfg.generate(env_seeds[0])
+    for name, policy in policies.items():
+        run_policies(cfg, warm, cfg.sequences, {name: policy})  # a sequence not measured
     for seed in env_seeds:
         env = cfg.generate(seed)
         for s in range(cfg.sequences):
             for name, policy in policies.items():
-                t = time.perf_counter()
+                t = time.process_time()
                 runs = run_policies(cfg, env, s, {name: policy})
-                seconds[name] += time.perf_counter() - t
+                seconds[name] += time.process_time() - t
                 r = runs[name]
                 prep = r.preparation
                 seen[seed, s, name] = (

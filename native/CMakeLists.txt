@@ -13,7 +13,7 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp climb.cpp)
+nanobind_add_module(_native NB_STATIC binding.cpp planner.cpp oracle.cpp)
 # -ffp-contract=off: V_AP sums must round as numpy's elementwise products and additions do
 target_compile_options(_native PRIVATE -O3 -ffp-contract=off)
 install(TARGETS _native LIBRARY DESTINATION antplan)

@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "climb.hpp"
+#include "oracle.hpp"
 #include "planner.hpp"
 
 namespace nb = nanobind;
@@ -226,6 +226,26 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> lower_bounds(const PyProblem& self,
   return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
 }
 
+//! Admissible lower bounds of solve_to's cost from one state to many exact placements (the
+//! search heuristic of each; no search): (N,) int64.
+nb::ndarray<nb::numpy, int64_t, nb::ndim<1>> bounds_to_many(const PyProblem& self,
+                                                            std::vector<int32_t> blocks, int robot,
+                                                            int held, I32Mat targets) {
+  const int n = self.p.n_blocks;
+  const size_t N = targets.shape(0);
+  if (int(targets.shape(1)) != n) throw std::invalid_argument("targets: one column per block");
+  const std::string err = antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  const std::vector<int32_t> none(size_t(n), -1);
+  auto* out = new int64_t[N > 0 ? N : 1];
+  for (size_t i = 0; i < N; ++i) {
+    const antplan::CompiledGoal g(self.p, none.data(), targets.data() + i * n, n, false);
+    out[i] = antplan::lower_bound(self.p, g, blocks.data(), robot, held);
+  }
+  nb::capsule o(out, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::ndarray<nb::numpy, int64_t, nb::ndim<1>>(out, {N}, o);
+}
+
 //! solve_to for many exact placements from one state, costs and ends only: (costs (N,) int64,
 //! ends (N, n_blocks + 2) int32: end blocks, robot, held); an unsolved row ends at the start.
 nb::tuple solve_to_many(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
@@ -399,6 +419,33 @@ nb::tuple climb(PyOracle& self, std::vector<int32_t> blocks, int robot, int held
   return nb::make_tuple(r.initial, tr, moves, int_tuple(r.blocks), r.robot, r.held);
 }
 
+//! The oracle's decision (Oracle::decide): (myopic (cost, macros, end_blocks, end_robot,
+//! end_held), total, capped, chosen, estimate, myopic_estimate, cost, macros, blocks, robot).
+nb::tuple oracle_decide(PyOracle& self, std::vector<int32_t> blocks, int robot, int held,
+                        const PyGoal* goal, I32Vec target, int limit, double weight) {
+  const antplan::Problem& p = *self.o.problem;
+  if (goal == nullptr) throw std::invalid_argument("goal must not be None");
+  if (&goal->owner->p != self.o.problem)
+    throw std::invalid_argument("goal was compiled for a different environment");
+  if (target.shape(0) != size_t(p.n_blocks))
+    throw std::invalid_argument("target must have one entry per block");
+  for (size_t b = 0; b < size_t(p.n_blocks); ++b)
+    if (target(b) < -1 || target(b) >= p.n_regions)
+      throw std::invalid_argument("target region out of range");
+  if (limit < 1 || !(weight > 0)) throw std::invalid_argument("limit >= 1 and weight > 0");
+  const std::string err = antplan::check_state(p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  antplan::Decision d;
+  {
+    nb::gil_scoped_release release;
+    d = self.o.decide(blocks, robot, held, goal->g, target.data(), limit, weight);
+  }
+  nb::tuple myopic = nb::make_tuple(d.plan.cost, macro_list(d.plan.macros), int_tuple(d.end_blocks),
+                                    d.end_robot, d.end_held);
+  return nb::make_tuple(myopic, d.total, d.capped, d.chosen, d.estimate, d.myopic_estimate,
+                        d.cost, macro_list(d.macros), int_tuple(d.blocks), d.robot);
+}
+
 }  // namespace
 
 NB_MODULE(_native, m) {
@@ -425,6 +472,11 @@ NB_MODULE(_native, m) {
            "Hill-climbing on the exact V_AP over the rounds' tasks `drawn` (prepare.py's\n"
            "_climb_exact): (initial, trace, moves, end_blocks, end_robot, end_held); a task\n"
            "unsolvable from some state raises LookupError('task J is unsolvable').")
+      .def("decide", &oracle_decide, "blocks"_a, "robot"_a, "held"_a, "goal"_a, "target"_a,
+           "limit"_a, "weight"_a,
+           "The oracle's decision for one task (Alg. 1, exact V_AP, cost + weight V):\n"
+           "(myopic (cost, macros, end_blocks, end_robot, end_held), total, capped, chosen,\n"
+           "estimate, myopic_estimate, cost, macros, blocks, robot); capped: not decided.")
       .def_prop_ro("memo_size", [](const PyOracle& o) { return o.o.memo.size(); });
 
   nb::class_<PyProblem>(m, "Problem", "One environment compiled once (validated on creation).")
@@ -481,6 +533,8 @@ NB_MODULE(_native, m) {
            "Every goal's optimal plan from one state and its waypoints (after every place):\n"
            "(counts (G,) int32, -1 unsolvable; rows (W, n_blocks + 1) int32; costs (W,) int64;\n"
            "n_actions (W,) int32).")
+      .def("bounds_to_many", &bounds_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
+           "Admissible lower bounds of solve_to_many's costs (the search heuristic), (N,) int64.")
       .def("solve_to_many", &solve_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
            "max_nodes"_a = kDefaultMaxNodes,
            "Optimal plans to many exact placements (rows of `targets`), costs and ends only:\n"

@@ -25,7 +25,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from antplan.core.errors import AntplanError
+from antplan.core.errors import AntplanError, plural
 from antplan.core.io import read_json, write_json_atomic, write_text_atomic
 from antplan.experiments.readme import (
     BLOCKS,
@@ -100,8 +100,8 @@ def _check(run: Path, record: Path | None) -> int:
     for line in differ:
         print(f"differs: {line}")
     n = len(differ)
-    print(f"{run} against {path}: " + ("every figure and artifact agrees" if not n else
-                                        f"{n} figure{'s' if n > 1 else ''} differ"))  # fmt: skip
+    verdict = "every figure and artifact agrees" if not n else plural(n, "figure") + " differ"
+    print(f"{run} against {path}: " + (verdict if n != 1 else "1 figure differs"))
     return 1 if n else 0
 
 

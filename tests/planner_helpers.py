@@ -9,15 +9,19 @@ random applicable actions, for states that hold objects, water, coffee and the s
 
 import numpy as np
 
+from antplan.core.types import Capability
+
+BASIC = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
+"""What a planner that implements only ``solve``, ``solve_many`` and ``cost_matrix`` declares."""
+FUSED = Capability.EXACT_DECIDE | Capability.EXACT_CLIMB
+"""The capabilities that compute exact V_AP inside the planner (no ``cost_matrix`` call)."""
+
 
 class Plain:
     """``inner`` with only ``solve``, ``solve_many`` and ``cost_matrix``."""
 
     def __init__(self, inner):
-        from antplan.core.types import Capability
-
-        basic = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
-        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities & basic
+        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities & BASIC
 
     def solve(self, env, state, goal):
         return self.inner.solve(env, state, goal)

@@ -8,6 +8,7 @@ from antplan.anticipation.planners import Anticipatory, exact_goal_costs
 from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import generate
 from antplan.planning import get_planner
+from planner_helpers import BASIC
 
 
 def multi_candidate_case():
@@ -57,7 +58,7 @@ class Lying:
 
     def __init__(self, delta=None):
         self.inner, self.delta = get_planner(), delta
-        self.name, self.capabilities = "lying", self.inner.capabilities
+        self.name, self.capabilities = "lying", self.inner.capabilities & BASIC
 
     def solve(self, env, state, goal):
         return self.inner.solve(env, state, goal)

@@ -9,6 +9,7 @@ from antplan.anticipation.planners import Anticipatory, exact_estimator, make_pl
 from antplan.core.errors import AntplanError
 from antplan.domains.blockworld import WorldConfig, generate
 from antplan.planning import get_planner
+from planner_helpers import BASIC
 
 
 def _decisions(seeds=(20000, 20001, 20002, 20003), per_env=5):
@@ -48,7 +49,7 @@ class Counting:
 
 class CountingPlanner:
     def __init__(self, inner):
-        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities
+        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities & BASIC
         self.many = []
 
     def solve(self, env, state, goal):

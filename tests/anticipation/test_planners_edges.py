@@ -13,7 +13,7 @@ from antplan.domains import get_domain
 from antplan.planning import get_planner
 from antplan.planning.simulate import validate
 from markers import requires_native
-from planner_helpers import walk
+from planner_helpers import FUSED, walk
 
 DOMAIN = get_domain("restaurant")
 
@@ -68,7 +68,8 @@ class Recording:
     """The native planner, recording every state whose task costs it is asked for."""
 
     def __init__(self, inner):
-        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities
+        # not the fused oracle, which scores states without asking for their task costs here
+        self.inner, self.name, self.capabilities = inner, inner.name, inner.capabilities & ~FUSED
         self.scored = []
 
     def __getattr__(self, name):

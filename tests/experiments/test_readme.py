@@ -217,3 +217,41 @@ def test_blocks_whose_record_is_absent_are_skipped_until_it_is_there(tmp_path):
     assert block((root / "README.md").read_text(), "restaurant-results") == render_readme(
         restaurant
     )
+
+
+def test_check_compares_every_figure_and_artifact_but_not_the_timings(tmp_path):
+    from antplan.experiments.readme import compare_records
+
+    run = _smoke_run(tmp_path / "run")
+    (run / "model.pt").write_bytes(b"weights")
+    committed = make_record(run)
+    assert "model.pt" in committed["artifacts"]
+    fresh = make_record(run)
+    fresh["timings"] = {k: v + 100.0 for k, v in fresh["timings"].items()}
+    assert compare_records(committed, fresh) == []  # timings are not compared
+    (run / "model.pt").write_bytes(b"other weights")
+    fresh = make_record(run)
+    fresh["summary"]["table"][1]["avg_cost"] += 0.5
+    differ = compare_records(committed, fresh)
+    assert len(differ) == 2
+    assert differ[0].startswith("summary.table[ap].avg_cost: ")
+    assert differ[1].startswith("artifacts.model.pt: ")
+    old = {k: v for k, v in committed.items() if k != "artifacts"}  # a record made before them
+    assert compare_records(old, fresh) == [differ[0]]
+
+
+def test_the_check_command_exits_1_naming_what_differs(tmp_path):
+    run = _smoke_run(tmp_path / "run")
+    record = tmp_path / "record.json"
+    write_json_atomic(record, make_record(run))
+    ok = subprocess.run([sys.executable, str(SCRIPT), "check", str(run), "--record", str(record)],
+                        capture_output=True, text=True)  # fmt: skip
+    assert ok.returncode == 0 and "every figure and artifact agrees" in ok.stdout
+    doc = read_json(record)
+    doc["summary"]["table"][0]["avg_cost"] = -1.0
+    write_json_atomic(record, doc)
+    bad = subprocess.run([sys.executable, str(SCRIPT), "check", str(run), "--record", str(record)],
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 1
+    assert "differs: summary.table[myopic].avg_cost: -1.0 -> " in bad.stdout
+    assert "1 figure differs" in bad.stdout

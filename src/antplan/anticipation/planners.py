@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, lru_cache
 from typing import Any
 
 import numpy as np
@@ -42,8 +42,8 @@ from antplan.anticipation.cost import ExactVAP, expected_cost, task_goals
 from antplan.core.candidates import ALG1, parse_generator
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
-from antplan.core.types import Action, Goal, Planner
-from antplan.planning.base import solve_checked, solve_many
+from antplan.core.types import Action, Capability, Goal, Planner
+from antplan.planning.base import has, solve_checked, solve_many
 from antplan.planning.simulate import simulate
 
 ValueEstimator = Callable[[Env, Sequence[State]], np.ndarray]
@@ -53,6 +53,10 @@ BEYOND_NODE_LIMIT = -2
 """The cost a planner's ``plan_ends`` gives a candidate whose search exceeded its node limit:
 A.P. and the oracle leave that candidate out (a plan that rearranges many objects at once, in
 the restaurant's crowded states); every other failure is an error."""
+PRUNE_FROM = 16
+"""Fewest candidates for which A.P. and the oracle branch and bound over the candidates' plans
+(planner bounds, one plan at a time); below it planning them all in one batch is faster (the
+blockworld's 3-5 candidates), and either way the choice is the same."""
 MAX_CANDIDATES = 5000
 """Most alternate goal states kept per decision (the ``limit`` of
 :meth:`~antplan.core.domain.Env.alternate_goal_states`)."""
@@ -91,6 +95,13 @@ def exact_estimator(planner: Planner | None = None) -> ValueEstimator:
     """The exact V_AP of Eq. 3 as an estimator, computed with ``planner`` (default: the env's
     domain default backend): an :class:`~antplan.anticipation.cost.ExactVAP`."""
     return ExactVAP(planner)
+
+
+@lru_cache(maxsize=4096)
+def goal_of(task: Task) -> Goal:
+    """``task.goal()``, built once per task (tasks are immutable; policies ask at every
+    decision)."""
+    return task.goal()
 
 
 @cache
@@ -277,7 +288,7 @@ def _branch_and_bound(planner: Planner, env: Env, state: State, cands, costs, ke
 
 def _pruned_oracle(
     planner: Planner, estimator: ValueEstimator, env: Env, state: State, first: tuple,
-    cands: Sequence[State], weight: float,
+    cands: Sequence[State], weight: float, prune_from: int = 3,
 ) -> tuple[list, np.ndarray, np.ndarray] | None:  # fmt: skip
     """The oracle's argmin of cost + ``weight`` x exact V_AP(settled end state) by branch and
     bound: (plans, costs, estimates) whose :meth:`Anticipatory._pick` is that of planning and
@@ -289,7 +300,7 @@ def _pruned_oracle(
     total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
     others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
     the node limit gets an infinite cost. None (plan them all) without those methods."""
-    if not isinstance(estimator, ExactVAP) or len(cands) < 3 or not _bounds(planner):
+    if not isinstance(estimator, ExactVAP) or len(cands) < prune_from or not _bounds(planner):
         return None
     vplanner = _backend(estimator.planner, env)
     if getattr(vplanner, "end_bounds", None) is None:
@@ -323,7 +334,7 @@ class Myopic:
         self.planner = planner
 
     def __call__(self, env: Env, state: State, task: Task) -> Decision:
-        cost, actions, end = _solve(_backend(self.planner, env), env, state, task.goal())
+        cost, actions, end = _solve(_backend(self.planner, env), env, state, goal_of(task))
         return Decision(end, actions, cost, {"candidates": 1})
 
 
@@ -332,7 +343,8 @@ class Anticipatory:
 
     ``exact_ends=True`` (the oracle) scores every candidate at the end state its plan reaches.
     ``weight`` w scores V*_{s'}(s0) + w estimate(s') (the paper: 1; the restaurant follow-up
-    ranks by cost + 5 V).
+    ranks by cost + 5 V). From ``prune_from`` candidates on, the candidates' plans are branched
+    and bounded where the planner gives bounds (:data:`PRUNE_FROM`; the same choice).
     """
 
     def __init__(
@@ -345,6 +357,7 @@ class Anticipatory:
         max_candidates: int = MAX_CANDIDATES,
         generator: str = ALG1,
         weight: float = 1.0,
+        prune_from: int = PRUNE_FROM,
     ):
         if not (isinstance(weight, int | float) and 0 < weight < float("inf")):
             raise AntplanError(f"A.P. weight: expected a positive number, got {weight!r}")
@@ -355,13 +368,20 @@ class Anticipatory:
         self.max_candidates = max_candidates
         self.generator = generator
         self.weight = float(weight)
+        self.prune_from = prune_from
         self.prepare = None
 
     def candidates(self, env: Env, state: State, task: Task) -> tuple[Decision, list[State]]:
-        """The myopic decision and G_tau (its end state first)."""
-        cost, actions, end = _solve(_backend(self.planner, env), env, state, task.goal())
+        """The myopic decision and G_tau (its end state first); in one call where the planner
+        can ``decide`` (Alg. 1's candidates of the plan ``solve`` finds: the same list)."""
+        planner, limit = _backend(self.planner, env), self.max_candidates
+        if self.generator == ALG1 and has(planner, Capability.DECIDE):
+            d = planner.decide(env, state, task, goal_of(task), limit, limit)
+            if d.cost < 0:
+                raise AntplanError(f"environment {env.seed}: task '{task}' is unsolvable")
+            return Decision(d.end, tuple(d.actions), int(d.cost)), list(d.candidates)
+        cost, actions, end = _solve(planner, env, state, goal_of(task))
         myopic = Decision(end, actions, cost)
-        limit = self.max_candidates
         if self.generator == ALG1:  # the protocol's original call: every domain has it
             cands = env.alternate_goal_states(state, task, actions, end, limit)
         else:
@@ -370,7 +390,27 @@ class Anticipatory:
             )
         return myopic, cands
 
+    def _native_oracle(self, env: Env, state: State, task: Task) -> Decision | None:
+        """The oracle's decision in one native call where the planner offers it (Alg. 1's
+        candidates, the exact V_AP of this planner): the same choice and stats."""
+        planner = _backend(self.planner, env)
+        est = self.estimator
+        if not (self.exact_ends and self.generator == ALG1 and isinstance(est, ExactVAP)):
+            return None
+        if est.planner not in (None, self.planner) or not has(planner, Capability.EXACT_DECIDE):
+            return None
+        d = planner.exact_decide(env, state, task, goal_of(task), self.max_candidates, self.weight)
+        if d is None:
+            return None
+        stats: dict[str, Any] = {"candidates": d.total, "chosen": d.chosen}
+        if d.total > 1:
+            stats |= {"estimate": d.estimate, "myopic_estimate": d.myopic_estimate}
+        return Decision(d.end, tuple(d.actions), d.cost, stats)
+
     def __call__(self, env: Env, state: State, task: Task) -> Decision:
+        fused = self._native_oracle(env, state, task)
+        if fused is not None:
+            return fused
         myopic, cands = self.candidates(env, state, task)
         if len(cands) == 1:  # G_tau = {pi's end state}: nothing to choose, no estimate needed
             return Decision(
@@ -380,7 +420,8 @@ class Anticipatory:
         plans = None
         if self.exact_ends:
             plans, best, stats = self._oracle_choice(env, state, myopic, cands, planner)
-        elif _prunes(planner, self.estimator):  # the same choice, fewer candidates planned
+        elif len(cands) >= self.prune_from and _prunes(planner, self.estimator):
+            # the same choice, fewer candidates planned
             estimates = self._estimate(env, cands)
             costs = _pruned_costs(planner, env, state, cands, myopic.cost, self.weight * estimates)
             best, stats = self._pick(costs, estimates)
@@ -412,7 +453,9 @@ class Anticipatory:
         :func:`_pruned_oracle` where the planners give bounds (``plans[i]`` None for a
         candidate it never planned)."""
         first = (myopic.cost, myopic.actions, myopic.end_state)
-        pruned = _pruned_oracle(planner, self.estimator, env, state, first, cands, self.weight)
+        pruned = _pruned_oracle(
+            planner, self.estimator, env, state, first, cands, self.weight, self.prune_from
+        )
         if pruned is not None:
             plans, costs, estimates = pruned
             best, stats = self._pick(costs, estimates)

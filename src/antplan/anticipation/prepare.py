@@ -66,6 +66,12 @@ class _Block:
     best_of: dict[int, tuple[float, int]]
     """task -> (lowest estimate along its plan, index of that waypoint); no waypoints: absent."""
 
+    def add(self, other: _Block) -> None:
+        """Take ``other``'s tasks (planned from the same state) into this block."""
+        self.plans.update(other.plans)
+        self.ways.update(other.ways)
+        self.best_of.update(other.best_of)
+
 
 def _plan_block(
     env: Env, state: State, tasks: Sequence[int], estimator, planner: Planner
@@ -153,34 +159,41 @@ def prepare(
     drawn = draw_tasks(env, rng, iterations)
     if isinstance(estimator, ExactVAP):
         return _climb_exact(env, state, estimator, drawn, planner)
+    return _climb(env, state, estimator, drawn, planner)
+
+
+FIRST_BLOCK = 4
+"""Distinct tasks planned and scored in the first estimator batch from a state; each further
+batch from the same state doubles, up to all that remain."""
+
+
+def _climb(env: Env, state: State, estimator, drawn: np.ndarray, planner: Planner) -> Preparation:
+    """:func:`prepare`'s hill-climbing in blocks: the distinct tasks of the rounds ahead are
+    planned and their waypoints scored in one estimator batch per block (blocks of
+    :data:`FIRST_BLOCK` tasks, doubling while the state stays); the first round that improves
+    moves the robot and the next block starts from the new state. Every round's task is
+    scored from the state it meets, so this is the sequential algorithm with fewer, larger
+    estimator calls (tests/anticipation/test_prepare.py)."""
     current = state
-    current_est = float(np.asarray(estimator(env, [state]), dtype=np.float64)[0])
-    initial = current_est
+    current_est = initial = float(np.asarray(estimator(env, [state]), dtype=np.float64)[0])
     actions: list[Action] = []
     cost, moves = 0, 0
-    trace = np.empty(iterations, dtype=np.float64)
-    i = 0
-    while i < iterations:
-        todo = list(dict.fromkeys(int(t) for t in drawn[i:]))
-        block = _plan_block(env, current, todo, estimator, planner)
-        moved = False
-        while i < iterations:
-            t = int(drawn[i])
-            i += 1
-            if t in block.best_of and block.best_of[t][0] < current_est:
-                value, j = block.best_of[t]
-                way = block.ways[t][j]
-                if t not in block.plans:
-                    block.plans[t] = _plan(env, current, t, planner)
-                actions += _prefix(env, current, block.plans[t], way)
-                cost += way.cost
-                current, current_est, moves = way.state, value, moves + 1
-                trace[i - 1] = current_est
-                moved = True
-                break
-            trace[i - 1] = current_est
-        if not moved:
-            break
+    trace = np.empty(len(drawn), dtype=np.float64)
+    block, size = _Block({}, {}, {}), FIRST_BLOCK
+    for i, t in enumerate(drawn.tolist()):
+        if t not in block.ways:
+            todo = [u for u in dict.fromkeys(drawn[i:].tolist()) if u not in block.ways]
+            block.add(_plan_block(env, current, todo[:size], estimator, planner))
+            size *= 2
+        if t in block.best_of and block.best_of[t][0] < current_est:
+            value, j = block.best_of[t]
+            way = block.ways[t][j]
+            plan = block.plans.get(t) or _plan(env, current, t, planner)
+            actions += _prefix(env, current, plan, way)
+            cost += way.cost
+            current, current_est, moves = way.state, value, moves + 1
+            block, size = _Block({}, {}, {}), FIRST_BLOCK
+        trace[i] = current_est
     return Preparation(current, tuple(actions), cost, trace, initial, moves)
 
 

@@ -109,6 +109,15 @@ class Capability(enum.Flag):
     """``plan_waypoints(env, state, goals) -> list[list[Waypoint] | None]``: the waypoints
     (:meth:`~antplan.core.domain.Env.waypoints`) of every goal's optimal plan from one state,
     the plan ``solve`` finds (None where unsolvable), without the plans themselves."""
+    DECIDE = enum.auto()
+    """``decide(env, state, task, goal, limit, keep) -> decision``: the task's optimal plan and
+    Alg. 1's candidates (``env.alternate_goal_states`` of that plan, at most ``limit``) in one
+    call; the decision has ``cost``, ``actions``, ``end``, ``total`` and the first ``keep``
+    ``candidates`` (the plan's end state first)."""
+    EXACT_DECIDE = enum.auto()
+    """``exact_decide(env, state, task, goal, limit, weight) -> decision | None``: the oracle's
+    choice (Alg. 1's candidates, plan cost + ``weight`` x the exact V_AP of each plan's end
+    state) in one call; None where the planner leaves it to the general path."""
     EXACT_CLIMB = enum.auto()
     """``exact_climb(env, state, drawn) -> Climb``: preparation's hill-climbing on the exact
     V_AP of the env's tasks over the rounds' task indices ``drawn``, fused (the same result as

@@ -48,7 +48,8 @@ def make_record(run: str | Path) -> dict[str, Any]:
 def artifacts(run: str | Path) -> dict[str, str]:
     """SHA-256 digests of a ``reproduce`` folder's products: each data set and the results
     (over their shards' certified checksums, in order), the model file and Table I's CSV, so
-    that two runs can be compared byte for byte (:func:`compare_records`)."""
+    that two runs can be compared byte for byte (:func:`compare_records`); what a folder lacks
+    is left out."""
     import hashlib
 
     from antplan.anticipation.labels import dataset_checksums
@@ -63,10 +64,15 @@ def artifacts(run: str | Path) -> dict[str, str]:
             h.update(f"{Path(path).name} {sha}\n".encode())
         return h.hexdigest()
 
-    out = {name: over(dataset_checksums(run / name)) for name in ("data/train", "data/test")}
-    out["model.pt"] = file_sha256(run / "model.pt")
-    out["results"] = over((p, file_sha256(p)) for p in result_shards(run / "results"))
-    out["report/table.csv"] = file_sha256(run / "report" / "table.csv")
+    out = {}
+    for name in ("data/train", "data/test"):
+        if (run / name).is_dir():
+            out[name] = over(dataset_checksums(run / name))
+    for name in ("model.pt", "report/table.csv"):
+        if (run / name).is_file():
+            out[name] = file_sha256(run / name)
+    if (run / "results").is_dir():
+        out["results"] = over((p, file_sha256(p)) for p in result_shards(run / "results"))
     return out
 
 

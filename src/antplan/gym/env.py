@@ -26,7 +26,7 @@ from antplan.anticipation.cost import task_probabilities
 from antplan.anticipation.planners import MAX_CANDIDATES
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
-from antplan.core.types import Action
+from antplan.core.types import Action, Capability
 from antplan.domains import get_domain
 from antplan.experiments.datagen import SPLITS, parse_range
 from antplan.experiments.evaluate import _TAG as _SEQUENCE_TAG
@@ -41,6 +41,7 @@ from antplan.gym.encode import (
     task_tokens,
 )
 from antplan.planning import get_planner
+from antplan.planning.base import has
 from antplan.planning.registry import default_planner_name
 from antplan.planning.simulate import simulate
 
@@ -201,7 +202,8 @@ class AntplanEnv(gymnasium.Env):
         self.planner = get_planner(backend, domain=domain)
         # the planner's one-call decision step (myopic plan + Alg. 1), unless plans are checked
         fast = mode == "decision" and not self.validate
-        self._decide = getattr(self.planner, "decide", None) if fast else None
+        fast = fast and has(self.planner, Capability.DECIDE)
+        self._decide = self.planner.decide if fast else None
         self._worlds: OrderedDict[int, _World] = OrderedDict()
         probe = self._world(self.config.envs[0]).env
         self.columns = probe.state_columns()

@@ -287,18 +287,12 @@ _ORACLE_KEY = "native.oracle"
 def exact_climb(env: Env, state: State, drawn: np.ndarray, max_nodes: int) -> Climb:
     """:meth:`NativePlanner.exact_climb` (the env's oracle, with its memo, is kept in
     ``env.memo``)."""
-    from antplan.anticipation.cost import task_goals, task_probabilities
 
-    oracle = env.memo.get(_ORACLE_KEY)
-    if oracle is None or oracle[0] != max_nodes:
-        handles = [compile_goal(env, g) for g in task_goals(env)]
-        probs = task_probabilities(env).tolist()
-        oracle = (max_nodes, compile_env(env).oracle(handles, probs, max_nodes))
-        env.memo[_ORACLE_KEY] = oracle
+    oracle = _oracle(env, max_nodes)
     if not isinstance(state, State):
         raise AntplanError(f"state: expected a State, got {type(state).__name__}")
     try:
-        initial, trace, moves, blocks, robot, held = oracle[1].climb(
+        initial, trace, moves, blocks, robot, held = oracle.climb(
             state.blocks, state.robot, state.held, [int(t) for t in drawn]
         )
     except LookupError as exc:  # "task J is unsolvable"
@@ -323,6 +317,66 @@ def exact_climb(env: Env, state: State, drawn: np.ndarray, max_nodes: int) -> Cl
     if here != end:
         raise AntplanError("native planner: the preparation's moves do not reach its state")
     return Climb(end, float(initial), np.asarray(trace, dtype=np.float64), tuple(steps))
+
+
+def _oracle(env: Env, max_nodes: int):
+    """The env's native oracle (its tasks' exact V_AP with the memo), kept in ``env.memo``."""
+    from antplan.anticipation.cost import task_goals, task_probabilities
+
+    oracle = env.memo.get(_ORACLE_KEY)
+    if oracle is None or oracle[0] != max_nodes:
+        handles = [compile_goal(env, g) for g in task_goals(env)]
+        probs = task_probabilities(env).tolist()
+        oracle = (max_nodes, compile_env(env).oracle(handles, probs, max_nodes))
+        env.memo[_ORACLE_KEY] = oracle
+    return oracle[1]
+
+
+@dataclass(frozen=True)
+class OracleDecision:
+    """:meth:`NativePlanner.exact_decide`'s result: the executed plan (``cost``, ``actions``,
+    ``end``), |G_tau| (``total``), the chosen candidate and the exact V_AP of it and of the
+    myopic end state."""
+
+    cost: int
+    actions: tuple
+    end: State
+    total: int
+    chosen: int
+    estimate: float
+    myopic_estimate: float
+
+
+def exact_decide(
+    env: Env, state: State, task, goal: Goal, limit: int, weight: float, max_nodes: int
+) -> OracleDecision | None:
+    """:meth:`NativePlanner.exact_decide` (None when G_tau reaches ``limit``: sampled, not
+    decided natively)."""
+    if not isinstance(state, State):
+        raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+    oracle = _oracle(env, max_nodes)
+    try:
+        myopic, total, capped, chosen, est, est0, cost, macros, blocks, robot = oracle.decide(
+            state.blocks, state.robot, state.held, compile_goal(env, goal),
+            task_targets(env, task), limit, float(weight),
+        )  # fmt: skip
+    except LookupError as exc:  # "task J is unsolvable" from some end state
+        task_j = env.tasks[int(str(exc).split()[1])][0]
+        raise AntplanError(f"environment {env.seed}: task '{task_j}' is unsolvable") from None
+    except (ValueError, TypeError) as exc:
+        env.check_state(state)
+        raise AntplanError(f"state: {exc}") from None
+    except RuntimeError as exc:
+        raise AntplanError(f"environment {env.seed}: native planner: {exc}") from None
+    if myopic[0] < 0:
+        raise AntplanError(f"environment {env.seed}: task '{task}' is unsolvable")
+    if capped:
+        return None
+    actions = expand_macros(env, state, macros)
+    return OracleDecision(
+        int(cost), actions, State(blocks, robot, -1 if chosen else myopic[4]), int(total),
+        int(chosen), float(est), float(est0),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -454,6 +508,8 @@ class NativePlanner:
         | Capability.SOLVE_MANY
         | Capability.COST_MATRIX
         | Capability.WAYPOINTS
+        | Capability.DECIDE
+        | Capability.EXACT_DECIDE
         | Capability.EXACT_CLIMB
     )
 
@@ -515,6 +571,41 @@ class NativePlanner:
         """(cost, end state) of the plans ``solve`` finds to exact placements."""
         return plan_ends(env, state, targets, self.max_nodes)
 
+    def target_bounds(self, env: Env, state: State, targets: Sequence[State]) -> np.ndarray:
+        """Admissible lower bounds ``(len(targets),)`` int64 of the optimal cost from ``state``
+        to each target's placement (what :meth:`plan_ends` plans): the search heuristic, no
+        search."""
+        if not isinstance(state, State):
+            raise AntplanError(f"state: expected a State, got {type(state).__name__}")
+        rows, _, _ = state_arrays(env, targets)
+        try:
+            return compile_env(env).bounds_to_many(state.blocks, state.robot, state.held, rows)
+        except (ValueError, TypeError) as exc:
+            raise AntplanError(f"state: {exc}") from None
+
+    def end_bounds(self, env: Env, targets: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
+        """Admissible lower bounds ``(len(targets), len(goals))`` int64 of each goal's optimal
+        cost from any end a plan to the target's placement (:meth:`plan_ends`) can reach: the
+        placement is pinned, the robot may end at any place, so the least :meth:`lower_bounds`
+        over the robot at every place. A target that holds a block gets 0."""
+        targets = list(targets)
+        out = np.zeros((len(targets), len(goals)), dtype=np.int64)
+        rows = [i for i, t in enumerate(targets) if isinstance(t, State) and t.held == -1]
+        if not rows:
+            return out
+        blocks = state_arrays(env, [targets[i] for i in rows])[0]
+        places = env.n_locations + 1
+        placed = np.repeat(blocks, places, axis=0)
+        robots = np.tile(np.arange(places, dtype=np.int32), len(targets))
+        prob, handles = compile_env(env), [compile_goal(env, g) for g in goals]
+        held = np.full(len(placed), -1, dtype=np.int32)
+        try:
+            bounds = prob.lower_bounds(placed, robots, held, handles)
+        except ValueError as exc:
+            raise AntplanError(str(exc)) from None
+        out[rows] = bounds.reshape(len(rows), places, -1).min(axis=1)
+        return out
+
     def decide(self, env: Env, state: State, task, goal: Goal, limit: int, keep: int):
         """The myopic plan of ``task`` (goal ``goal``) and its first ``keep`` Alg. 1 candidates
         (at most ``limit``) in one native call: a :class:`NativeDecision`."""
@@ -549,6 +640,16 @@ class NativePlanner:
             )  # fmt: skip
             k += c
         return out
+
+    def exact_decide(
+        self, env: Env, state: State, task, goal: Goal, limit: int, weight: float
+    ) -> OracleDecision | None:
+        """The oracle's decision for ``task`` (Alg. 1's candidates, cost + ``weight`` x the
+        exact V_AP of each candidate plan's end state, ties to the myopic end) in one native
+        call: the choice of :class:`antplan.anticipation.planners.Anticipatory` with the exact
+        estimator, bit for bit (tests/anticipation/test_ap_pruning_blockworld.py); None where
+        G_tau reaches ``limit`` (then sampled in Python)."""
+        return exact_decide(env, state, task, goal, limit, weight, self.max_nodes)
 
     def exact_climb(self, env: Env, state: State, drawn: np.ndarray) -> Climb:
         """Hill-climbing on the exact V_AP of ``env``'s tasks from ``state`` over the rounds'

@@ -13,8 +13,12 @@
 //  * the lowest waypoint of the plan (the first of equals) is a move if it is below the current
 //    value; a task met again before the state changes reuses its answer.
 // Task costs of every state whose V_AP was computed are kept in the Oracle (per environment).
-#include "climb.hpp"
+#include "oracle.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -90,6 +94,121 @@ double Oracle::bound(const std::vector<int32_t>& blocks, int robot, int held) co
   for (size_t j = 0; j < goals.size(); ++j)
     acc += double(lower_bound(*problem, *goals[j], blocks.data(), robot, held)) * probs[j];
   return acc;
+}
+
+// -- the oracle's decision ----------------------------------------------------------------------
+// Anticipatory.__call__ with exact_ends and Alg. 1, step for step, so that the choice and the
+// reported values are bit for bit the Python path's: the myopic plan and G_tau of `decide`; each
+// candidate planned to its placement (plan_ends); then _bounded_exact on the costs (divided by
+// the weight unless it is 1) with bounds from the tasks' heuristics, candidates in the stable
+// order of cost + bound, exact V_AP in batches of 8 until the key exceeds the best exact total
+// (plus _slack); finally _pick: argmin of cost + V (cost + w V unless w = 1), ties to the myopic.
+namespace {
+constexpr size_t kBatch = 8;
+double slack(double best) { return 1e-9 * (1.0 + std::fabs(best)); }
+}  // namespace
+
+Decision Oracle::decide(const std::vector<int32_t>& blocks, int robot, int held,
+                        const CompiledGoal& goal, const int32_t* target, int limit,
+                        double weight) {
+  const Problem& p = *problem;
+  Decision d;
+  d.plan = solve(p, goal, blocks.data(), robot, held, true, max_nodes);
+  if (d.plan.cost == -2) throw std::runtime_error("search node limit exceeded");
+  d.end_blocks = blocks;
+  d.end_robot = robot;
+  d.end_held = held;
+  if (d.plan.cost < 0) return d;
+  const std::vector<int> moving = macro_end(p, d.end_blocks, d.end_robot, d.end_held,
+                                            d.plan.macros);
+  const Candidates c = alternate_goal_states(p, blocks.data(), d.end_blocks.data(), d.end_robot,
+                                             moving, target, limit, limit);
+  d.total = c.total;
+  d.capped = c.capped;
+  d.cost = d.plan.cost;
+  d.macros = d.plan.macros;
+  d.blocks = d.end_blocks;
+  d.robot = d.end_robot;
+  if (c.capped || c.total == 1) {
+    if (!c.capped) d.myopic_estimate = d.estimate = 0;
+    return d;
+  }
+  const int n = p.n_blocks;
+  const size_t N = size_t(c.total);
+  const std::vector<int32_t> none(size_t(n), -1);
+  // plans to every candidate placement: cost and end (index 0: the myopic plan)
+  std::vector<double> costs(N);
+  std::vector<std::vector<int32_t>> ends(N);
+  std::vector<int> end_robot(N);
+  std::vector<Result> plans(N);
+  costs[0] = double(d.plan.cost);
+  ends[0] = d.end_blocks;
+  end_robot[0] = d.end_robot;
+  for (size_t i = 1; i < N; ++i) {
+    const CompiledGoal g(p, none.data(), c.rows.data() + i * size_t(n + 1), n, false);
+    plans[i] = solve(p, g, blocks.data(), robot, held, true, max_nodes);
+    ends[i] = blocks;
+    end_robot[i] = robot;
+    int h = held;
+    if (plans[i].cost >= 0) macro_end(p, ends[i], end_robot[i], h, plans[i].macros);
+    if (plans[i].cost == -2) costs[i] = std::numeric_limits<double>::infinity();
+    else if (plans[i].cost < 0) throw std::runtime_error("an alternate goal state is unsolvable");
+    else costs[i] = double(plans[i].cost);
+  }
+  // _bounded_exact on cost / weight + V_AP
+  std::vector<double> scaled(N), value(N), key(N);
+  std::vector<char> exact(N, 0);
+  for (size_t i = 0; i < N; ++i) {
+    scaled[i] = weight == 1.0 ? costs[i] : costs[i] / weight;
+    value[i] = bound(ends[i], end_robot[i], -1);
+    key[i] = scaled[i] + value[i];
+  }
+  auto exact_rows = [&](const std::vector<size_t>& rows) {
+    double least = std::numeric_limits<double>::infinity();
+    for (size_t r : rows) {
+      value[r] = weighted(task_costs(ends[r], end_robot[r], -1));
+      exact[r] = 1;
+      least = std::min(least, scaled[r] + value[r]);
+    }
+    return least;
+  };
+  std::vector<size_t> order(N);
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<size_t> todo{0};
+  for (size_t i : order) {
+    if (i == 0) continue;
+    if (!todo.empty() && (todo.size() >= kBatch || key[i] > best + slack(best))) {
+      best = std::min(best, exact_rows(todo));
+      todo.clear();
+    }
+    if (key[i] > best + slack(best)) break;
+    todo.push_back(i);
+  }
+  if (!todo.empty()) exact_rows(todo);
+  // _pick
+  size_t chosen = 0;
+  double least = 0;
+  for (size_t i = 0; i < N; ++i) {
+    const double total = weight == 1.0 ? costs[i] + value[i] : costs[i] + weight * value[i];
+    if (i == 0 || total < least) {
+      least = total;
+      chosen = i;
+    }
+  }
+  const double total0 = weight == 1.0 ? costs[0] + value[0] : costs[0] + weight * value[0];
+  if (!(least < total0)) chosen = 0;
+  d.chosen = int(chosen);
+  d.estimate = value[chosen];
+  d.myopic_estimate = value[0];
+  if (chosen > 0) {
+    d.cost = plans[chosen].cost;
+    d.macros = plans[chosen].macros;
+    d.blocks = ends[chosen];
+    d.robot = end_robot[chosen];
+  }
+  return d;
 }
 
 ClimbResult Oracle::climb(std::vector<int32_t> blocks, int robot, int held,

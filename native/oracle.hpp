@@ -1,4 +1,4 @@
-// Preparation's hill-climbing on the exact V_AP in one native call (see climb.cpp).
+// Preparation's hill-climbing on the exact V_AP in one native call (see oracle.cpp).
 #pragma once
 
 #include <cstdint>
@@ -49,6 +49,23 @@ struct ClimbResult {
   int robot = 0, held = -1;
 };
 
+//! The oracle's decision for one task (anticipation/planners.py, Anticipatory with the exact
+//! V_AP and Alg. 1's candidates): the myopic plan, G_tau, and the argmin of plan cost + weight x
+//! V_AP(end state) over G_tau, ties to the myopic end state.
+struct Decision {
+  Result plan;                       // the myopic plan (cost -1: unsolvable)
+  std::vector<int32_t> end_blocks;   // where it ends
+  int end_robot = 0, end_held = -1;
+  int total = 0;                     // |G_tau| (the myopic end state included)
+  bool capped = false;               // G_tau reached the limit: not decided here
+  int chosen = 0;                    // index into G_tau
+  double estimate = 0, myopic_estimate = 0;  // exact V_AP of the chosen and the myopic end
+  int64_t cost = 0;                  // the chosen plan's cost
+  std::vector<Macro> macros;         // the chosen plan (the myopic one when chosen = 0)
+  std::vector<int32_t> blocks;       // where it ends
+  int robot = 0;
+};
+
 //! The exact V_AP of one environment's task distribution (goals with probabilities), with the
 //! task costs of every state it has scored.
 struct Oracle {
@@ -65,6 +82,10 @@ struct Oracle {
   double weighted(const std::vector<int64_t>& costs) const;
   //! The same sum over the tasks' admissible lower bounds: never above the V_AP.
   double bound(const std::vector<int32_t>& blocks, int robot, int held) const;
+  //! The oracle's decision from a valid state (see Decision); `target[b]` is block b's task
+  //! region or -1, `limit` the cap on G_tau.
+  Decision decide(const std::vector<int32_t>& blocks, int robot, int held,
+                  const CompiledGoal& goal, const int32_t* target, int limit, double weight);
   //! _climb_exact from a valid state over the rounds' tasks `drawn`.
   ClimbResult climb(std::vector<int32_t> blocks, int robot, int held,
                     const std::vector<int32_t>& drawn);
