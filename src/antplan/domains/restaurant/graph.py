@@ -52,8 +52,9 @@ in the same order. Changing any of this bumps :data:`FEATURE_SCHEMA_VERSION`.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -128,8 +129,17 @@ class StateGraphs:
     """``(2, 30)`` int64 root<->room and room<->container edges."""
     dynamic_edges: np.ndarray
     """``(B, 2, E_d)`` int64 per-state edges."""
-    edge_attr: np.ndarray | None = None
-    """``(B, E_s + E_d, N_EDGE_FEATURES)`` float32 edge features, static then dynamic edges."""
+    held: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """``(B, 12)`` bool: the objects held (what :attr:`edge_attr` is computed from)."""
+    robot: bool = False
+    """Whether the graphs have a robot node."""
+
+    @functools.cached_property
+    def edge_attr(self) -> np.ndarray:
+        """``(B, E_s + E_d, N_EDGE_FEATURES)`` float32 edge features, static then dynamic
+        edges (computed on first use: most consumers never read them)."""
+        held = self.held if self.held is not None else self.x[:, FIRST_OBJECT:ROBOT_NODE, HELD] > 0
+        return _edge_attr(self.x, self.static_edges, self.dynamic_edges, held, self.robot)
 
     @property
     def n_nodes(self) -> int:
@@ -308,8 +318,7 @@ def state_graphs(env: Any, states: Sequence[State], robot: bool = False) -> Stat
         dst += [here[:, None], rcol]
     dyn = np.stack([np.concatenate(src, axis=1), np.concatenate(dst, axis=1)], axis=1)
     dyn = dyn.astype(np.int64)
-    attr = _edge_attr(x, st.edges, dyn, held, robot)
-    return StateGraphs(x=x, static_edges=st.edges, dynamic_edges=dyn, edge_attr=attr)
+    return StateGraphs(x=x, static_edges=st.edges, dynamic_edges=dyn, held=held, robot=robot)
 
 
 def _edge_attr(
