@@ -20,3 +20,9 @@ install(TARGETS _native LIBRARY DESTINATION antplan)
 nanobind_add_module(_restaurant NB_STATIC restaurant_binding.cpp restaurant.cpp)
 target_compile_options(_restaurant PRIVATE -O3)
 install(TARGETS _restaurant LIBRARY DESTINATION antplan)
+
+# The SAGE training engine: no FMA contraction and no fast-math, so that every x86-64 machine
+# computes the same bits (sage.hpp); -fno-math-errno only lets sqrt vectorise (same values).
+nanobind_add_module(_sage NB_STATIC sage_binding.cpp sage.cpp)
+target_compile_options(_sage PRIVATE -O3 -ffp-contract=off -fno-fast-math -fno-math-errno -Wno-psabi)
+install(TARGETS _sage LIBRARY DESTINATION antplan)
