@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from antplan.anticipation.labels import shard_path, write_shard
+from antplan.domains import get_domain
 from antplan.domains.blockworld import State, generate
 
 
@@ -53,4 +54,35 @@ def tiny_data(tmp_path_factory):
     root = tmp_path_factory.mktemp("learning-data")
     train = make_dataset(root / "train", [0, 1, 2], 60)
     val = make_dataset(root / "val", [10000, 10001], 30)
+    return train, val
+
+
+def _restaurant_costs(env, states):
+    """A cheap, state-dependent stand-in for V*_tau (not a planner): 150 per dirty washable, 300
+    without water in the coffee machine, a fifth of the robot's move to one object's container
+    and a task offset."""
+    mc = np.asarray(env.move_cost)
+    out = np.zeros((len(states), len(env.tasks)), dtype=np.int64)
+    for i, s in enumerate(states):
+        for t in range(len(env.tasks)):
+            move = mc[s.robot, s.where[t % len(s.where)]] // 5
+            out[i, t] = 150 * bin(s.dirty).count("1") + 300 * (not s.machine_water) + move + 7 * t
+    return out
+
+
+def make_restaurant_dataset(folder, seeds, n_states):
+    dom = get_domain("restaurant")
+    for seed in seeds:
+        env = dom.generate(seed)
+        states = env.sample_states(n_states)
+        write_shard(shard_path(folder, seed), env, states, _restaurant_costs(env, states))
+    return folder
+
+
+@pytest.fixture(scope="session")
+def restaurant_data(tmp_path_factory):
+    """``(train, val)``: 3 + 2 restaurant envs x 40 sampled states, synthetic labels."""
+    root = tmp_path_factory.mktemp("restaurant-data")
+    train = make_restaurant_dataset(root / "train", [0, 1, 2], 40)
+    val = make_restaurant_dataset(root / "val", [10000, 10001], 40)
     return train, val

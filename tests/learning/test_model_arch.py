@@ -11,7 +11,7 @@ import pytest
 import torch
 from torch_geometric.data import Batch, Data
 
-from antplan.anticipation.labels import load_dataset, shard_path, write_shard
+from antplan.anticipation.labels import load_dataset
 from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
 from antplan.domains.blockworld import generate
@@ -30,32 +30,6 @@ ARCHS = [
     dict(arch="transformer", pool="mean+add", edge_dim=6),
 ]
 IDS = ["sage-mean", "sage-mean+add", "tf-mean", "tf-mean+add-edges"]
-
-
-def _restaurant_costs(env, states):
-    """A cheap, state-dependent stand-in for V*_tau (not a planner): 150 per dirty washable, 300
-    without water in the coffee machine, a fifth of the robot's move to one object's container
-    and a task offset."""
-    mc = np.asarray(env.move_cost)
-    out = np.zeros((len(states), len(env.tasks)), dtype=np.int64)
-    for i, s in enumerate(states):
-        for t in range(len(env.tasks)):
-            move = mc[s.robot, s.where[t % len(s.where)]] // 5
-            out[i, t] = 150 * bin(s.dirty).count("1") + 300 * (not s.machine_water) + move + 7 * t
-    return out
-
-
-@pytest.fixture(scope="module")
-def restaurant_data(tmp_path_factory):
-    """``(train, val)``: 3 + 2 restaurant envs x 40 sampled states, synthetic labels."""
-    root = tmp_path_factory.mktemp("restaurant-data")
-    dom = get_domain("restaurant")
-    for name, seeds in (("train", [0, 1, 2]), ("val", [10000, 10001])):
-        for seed in seeds:
-            env = dom.generate(seed)
-            states = env.sample_states(40)
-            write_shard(shard_path(root / name, seed), env, states, _restaurant_costs(env, states))
-    return root / "train", root / "val"
 
 
 def _perturbed(config: ModelConfig, seed: int = 3) -> AntModel:
@@ -166,7 +140,7 @@ def test_an_old_checkpoint_loads_as_the_papers_model(tmp_path):
     assert ck.model.config == ModelConfig(hidden=8)
     assert ck.model.config.arch == "sage" and ck.model.config.pool == "mean"
     paper = {"arch": "sage", "pool": "mean", "widths": None, "edge_features": False}
-    assert ck.train == {**old_train, **paper}
+    assert ck.train == {**old_train, **paper, "engine": "pyg"}  # trained before the native one
     for k, v in model.state_dict().items():
         assert torch.equal(ck.model.state_dict()[k], v)
 

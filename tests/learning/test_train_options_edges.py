@@ -4,6 +4,7 @@ returned report in its own order, and the weights are those of Adam (fused kerne
 step for step, recomputed from PyG batches."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -84,7 +85,7 @@ def test_quality_line_is_the_report_in_its_order(tiny_data, tmp_path):
 def _reference_weights(train_dir, seed, epochs, batch_size, lr, hidden):
     """The paper's training written out with PyG batches: MAE on V_AP / training mean, Adam."""
     tr, _ = load_graphs(train_dir)
-    scale = float(tr.y.mean())
+    scale = math.fsum(tr.y.tolist()) / len(tr)
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
     model = AntModel(ModelConfig(in_features=tr.x.shape[1], hidden=hidden, layers=3))
@@ -103,10 +104,18 @@ def _reference_weights(train_dir, seed, epochs, batch_size, lr, hidden):
     return model.state_dict()
 
 
-def test_weights_are_adam_on_the_mae_step_for_step(tiny_data, tmp_path):
+@pytest.mark.parametrize("engine", ["pyg", "native"])
+def test_weights_are_adam_on_the_mae_step_for_step(tiny_data, tmp_path, engine):
+    """The PyG engine gives the reference's bits; the native one the same weights up to float32
+    rounding (46 steps; tests/learning/test_engine.py bounds it step by step)."""
     train_dir, _ = tiny_data
     cfg = TrainConfig(
-        train=str(train_dir), output=str(tmp_path / "m.pt"), epochs=2, hidden=8, seed=5
+        train=str(train_dir),
+        output=str(tmp_path / "m.pt"),
+        epochs=2,
+        hidden=8,
+        seed=5,
+        engine=engine,
     )
     train(cfg, log=_quiet)
     got = load_checkpoint(cfg.output).model.state_dict()
@@ -118,4 +127,7 @@ def test_weights_are_adam_on_the_mae_step_for_step(tiny_data, tmp_path):
         torch.set_num_threads(threads)
     assert got.keys() == want.keys()
     for key, value in want.items():
-        assert torch.equal(got[key], value), key
+        if engine == "pyg":
+            assert torch.equal(got[key], value), key
+        else:
+            assert torch.allclose(got[key], value, rtol=0, atol=1e-6), key  # measured <= 9e-8

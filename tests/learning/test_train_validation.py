@@ -95,10 +95,14 @@ def test_ties_keep_the_earliest_epoch():
     for seed in (0, 1, 2):
         torch.manual_seed(seed)
         models.append(AntModel(ModelConfig(in_features=4, hidden=3)))
+
+    def never():
+        raise AssertionError("weights copied for an epoch that is not kept")
+
     best = _Best()
-    best.offer(1, 0.5, models[0])
-    best.offer(2, 0.5, models[1])  # a tie: the earlier epoch stays
-    best.offer(3, float("nan"), models[2])  # not finite: never kept
+    best.offer(1, 0.5, models[0].state_dict)
+    best.offer(2, 0.5, never)  # a tie: the earlier epoch stays
+    best.offer(3, float("nan"), never)  # not finite: never kept
     target = AntModel(ModelConfig(in_features=4, hidden=3))
     assert best.restore(target) == 1
     assert all(torch.equal(v, models[0].state_dict()[k]) for k, v in target.state_dict().items())

@@ -8,7 +8,8 @@ DESCRIPTION = """\
 Train the graph neural network that estimates the anticipatory cost V_AP(s) of a state (three
 SAGEConv layers with LeakyReLU, mean pooling, a linear head) on the data set made by
 'antplan datagen'. Defaults are the paper's: mean absolute error, Adam with learning rate 0.01,
-batch size 8, 10 epochs. Graphs are built once and cached under DATA/cache/.
+batch size 8, 10 epochs. Graphs are built once and cached under DATA/cache/. The SAGE model's
+steps run in native code (--engine pyg: through PyG and autograd, the reference).
 
 Writes MODEL (the checkpoint) and beside it MODEL-stem.config.json (the training
 configuration), .curve.csv and .curve.png (train and validation MAE per epoch) and
@@ -26,7 +27,8 @@ examples:
   antplan train data/train -o model.pt --epochs 2 --robot-node
   antplan train data/rtrain --val data/rtest -o tf.pt --arch transformer --edge-features
   antplan train data/rtrain -o tf.pt --arch transformer --pool mean+add --widths 256,128,32,8
-  antplan train data/rtrain --val data/rtest -o runs/sage-ma/model.pt --pool mean+add"""
+  antplan train data/rtrain --val data/rtest -o runs/sage-ma/model.pt --pool mean+add
+  antplan train data/train --val data/test -o ref.pt --engine pyg"""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,6 +64,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="train on raw cost units instead of V_AP / training mean",
     )
     p.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    p.add_argument(
+        "--engine",
+        choices=("native", "pyg"),
+        default="native",
+        help="how the training steps are computed: native (C++, the SAGE model; other "
+        "architectures train on PyG) or pyg (the PyG model with autograd, the reference) "
+        "(default: native)",
+    )
     p.add_argument(
         "--decision-envs",
         type=int,
@@ -129,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
         widths=_widths(args.widths),
         edge_features=args.edge_features,
         decision_envs=args.decision_envs,
+        engine=args.engine,
     )
     from tqdm import tqdm
 

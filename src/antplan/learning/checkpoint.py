@@ -157,7 +157,13 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
 MODEL_LIMITS = {"in_features": (1, 4096), "hidden": (1, 4096), "layers": (1, 64)}
 OPTIONAL_MODEL_FIELDS = ("arch", "pool", "widths", "edge_dim")
 """Model fields a checkpoint holds only when they are not the paper's (see model.py)."""
-TRAIN_DEFAULTS = {"arch": "sage", "pool": "mean", "widths": None, "edge_features": False}
+TRAIN_DEFAULTS = {
+    "arch": "sage",
+    "pool": "mean",
+    "widths": None,
+    "edge_features": False,
+    "engine": "pyg",
+}
 """TrainConfig fields added later, with the values an older checkpoint was trained with; the
 training record holds them only when they differ (the paper's checkpoint keeps its bytes)."""
 

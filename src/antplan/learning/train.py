@@ -19,6 +19,11 @@ the paper's model by default. Fields at their default values are left out of the
 The schedule is the paper's (``epochs`` passes); with a validation set the weights kept are
 those of the epoch with the lowest validation MAE (``best_epoch`` in the checkpoint's ``train``
 record and in the quality report), without one those of the last epoch.
+
+The steps run on a training engine (``engine``; engine.py): ``native`` (the default) computes the
+SAGE model's steps in C++, ``pyg`` (the reference, and what every other architecture uses) runs
+the PyG model with autograd; the mathematics is the same, and the kept weights are loaded back
+into the AntModel before anything is saved or reported.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ import json
 import logging
 import math
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -40,8 +45,11 @@ from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
 from antplan.learning.checkpoint import TRAIN_DEFAULTS, save_checkpoint
 from antplan.learning.dataset import GraphSet, load_graphs
+from antplan.learning.engine import ENGINES, Progress, engine_for, predict
 from antplan.learning.metrics import quality_report
 from antplan.learning.model import ARCHS, POOLS, AntModel, ModelConfig
+
+__all__ = ["TrainConfig", "predict", "train"]
 
 
 @dataclass
@@ -89,9 +97,19 @@ class TrainConfig:
     ``hidden`` x 3."""
     edge_features: bool = False
     """Feed the domain's edge features to the layers (transformer only)."""
+    engine: str = "native"
+    """How the steps are computed (engine.py): ``native`` (C++, the SAGE model) or ``pyg`` (the
+    PyG model with autograd, the reference). Other architectures than ``sage`` always train on
+    PyG: for them the field reads ``pyg``."""
 
     def __post_init__(self) -> None:
         self._check_arch()
+        if self.engine not in ENGINES:
+            raise AntplanError(
+                f"train config: engine must be one of {ENGINES}, got {self.engine!r}"
+            )
+        if self.arch != "sage":
+            self.engine = "pyg"
         if self.decision_envs < 0:
             raise AntplanError(
                 f"train config: decision_envs must be at least 0, got {self.decision_envs}"
@@ -128,7 +146,8 @@ class TrainConfig:
             )
 
     def to_json(self) -> dict:
-        """The config as JSON; the architecture fields only where they are not the paper's."""
+        """The config as JSON; the fields added later (``TRAIN_DEFAULTS``) only where they differ
+        from what older runs had (so a PyG run of the paper's model writes the old bytes)."""
         out = asdict(self)
         for key, default in TRAIN_DEFAULTS.items():
             if out[key] == default:
@@ -156,24 +175,9 @@ class TrainConfig:
         return out.with_name(out.stem + suffix)
 
 
-EVAL_BATCH = 2048
-
-
-@torch.inference_mode()
-def predict(model: AntModel, graphs: GraphSet, scale: float) -> np.ndarray:
-    """Model estimates (cost units) of every graph, in order, through the PyG model."""
-    model.eval()
-    layout = graphs.epoch(torch.arange(len(graphs)), EVAL_BATCH)
-    out = []
-    for k in range(len(layout)):
-        x, ei, batch, y = layout[k]
-        out.append(model(x, ei, batch, len(y), layout.edges_of(k)).double() * scale)
-    return torch.cat(out).numpy() if out else np.zeros(0)
-
-
 Log = Callable[[str], None]
-Progress = Callable[[Iterable[int], str], Iterable[int]]
-"""Wraps the steps of an epoch (``progress(range(n_steps), "epoch 1/10")``), e.g. a tqdm bar."""
+"""Progress wraps the steps of an epoch (``progress(range(n_steps), "epoch 1/10")``), e.g. a
+tqdm bar."""
 
 _logger = logging.getLogger(__name__)
 
@@ -190,13 +194,14 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
     try:
         t0 = time.perf_counter()
         train_set, val_set = _load_data(config, log)
-        train_mean = float(train_set.y.mean())
+        train_mean = mean_of(train_set.y)
         scale = train_mean if config.normalise_target and train_mean > 0 else 1.0
         torch.manual_seed(config.seed)
         gen = torch.Generator().manual_seed(config.seed)
         edge_dim = train_set.edge_attr.shape[1] if train_set.edge_attr is not None else 0
         model = AntModel(config.model_config(train_set.x.shape[1], edge_dim))
-        opt = torch.optim.Adam(model.parameters(), lr=config.lr, fused=True)
+        engine = engine_for(config.engine, model, config.lr)
+        y_scaled = (train_set.y / scale).float()
         base_train = float((train_set.y - train_mean).abs().mean())
         log(f"mean predictor ({train_mean:.1f}): train MAE {base_train:.2f}")
         rows, best = [], _Best()
@@ -204,24 +209,25 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
             te = time.perf_counter()
             order = torch.randperm(len(train_set), generator=gen)
             label = f"epoch {epoch}/{config.epochs}"
-            train_mae = _train_epoch(
-                model, opt, train_set, order, config.batch_size, scale, label, progress
-            )
+            abs_sum = engine.epoch(train_set, order, y_scaled, config.batch_size, label, progress)
             row = {
                 "epoch": epoch,
-                "train_mae": train_mae,
+                "train_mae": abs_sum / len(train_set) * scale,  # as trained, over the epoch
                 "val_mae": None,
                 "seconds": time.perf_counter() - te,  # the training pass, without validation
             }
-            msg = f"epoch {epoch}: train MAE {train_mae:.2f}"
+            msg = f"epoch {epoch}: train MAE {row['train_mae']:.2f}"
             if val_set is not None:
-                val_pred = predict(model, val_set, scale)
+                val_pred = engine.predict(val_set, scale)
                 row["val_mae"] = float(np.abs(val_pred - val_set.y.numpy()).mean())
                 msg += f", val MAE {row['val_mae']:.2f}"
-                best.offer(epoch, row["val_mae"], model)
+                best.offer(epoch, row["val_mae"], engine.state_dict)
             log(msg + f" ({row['seconds']:.1f} s)")
             rows.append(row)
-        best_epoch = best.restore(model) or config.epochs
+        best_epoch = best.restore(model)
+        if best_epoch is None:  # no validation: the last epoch's weights
+            model.load_state_dict(engine.state_dict())
+            best_epoch = config.epochs
         if val_set is not None:
             log(f"kept the weights of epoch {best_epoch} (lowest validation MAE)")
         seconds = time.perf_counter() - t0
@@ -235,6 +241,12 @@ def train(config: TrainConfig, log: Log | None = None, progress: Progress | None
         torch.set_num_threads(threads_before)
 
 
+def mean_of(values: torch.Tensor) -> float:
+    """The exactly rounded mean of ``values`` (math.fsum: the same bits on every machine, where
+    a vectorised sum's order depends on the CPU's vector width)."""
+    return math.fsum(values.tolist()) / len(values) if len(values) else math.nan
+
+
 class _Best:
     """The weights of the epoch with the lowest finite validation MAE (earliest on ties)."""
 
@@ -243,10 +255,11 @@ class _Best:
         self.mae = math.inf
         self.weights: dict[str, torch.Tensor] = {}
 
-    def offer(self, epoch: int, mae: float, model: AntModel) -> None:
+    def offer(self, epoch: int, mae: float, weights: Callable[[], dict[str, torch.Tensor]]) -> None:
+        """Keep ``weights()`` (a copy of the current weights) if ``mae`` is the best so far."""
         if math.isfinite(mae) and mae < self.mae:
             self.epoch, self.mae = epoch, mae
-            self.weights = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            self.weights = weights()
 
     def restore(self, model: AntModel) -> int | None:
         """Load the kept weights into ``model``; their epoch (None if none was offered)."""
@@ -290,40 +303,6 @@ def _check_finite(model: AntModel) -> None:
             )
 
 
-def _train_epoch(
-    model: AntModel,
-    opt: torch.optim.Optimizer,
-    train_set: GraphSet,
-    order: torch.Tensor,
-    batch_size: int,
-    scale: float,
-    label: str,
-    progress: Progress | None,
-) -> float:
-    """One pass over ``train_set`` in ``order``, one optimizer step per batch; the MAE (cost
-    units) of the batches' predictions as they were trained."""
-    model.train()
-    layout = train_set.epoch(order, batch_size)
-    y_scaled = (layout.y / scale).float()
-    abs_sum = torch.zeros((), dtype=torch.float64)
-    steps = range(len(layout))
-    for k in progress(steps, label) if progress is not None else steps:
-        x, ei, batch, _ = layout[k]
-        g0, g1 = layout.graph_bounds[k], layout.graph_bounds[k + 1]
-        pred = model(x, ei, batch, g1 - g0, layout.edges_of(k))
-        loss = (pred - y_scaled[g0:g1]).abs().mean()
-        if not bool(torch.isfinite(loss)):
-            raise AntplanError(
-                f"training diverged: the loss is {float(loss.detach())} in {label}, step {k + 1}; "
-                "nothing was written (try a smaller learning rate)"
-            )
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        abs_sum += loss.detach() * (g1 - g0)
-    return float(abs_sum) / len(train_set) * scale
-
-
 def _write_outputs(
     config: TrainConfig,
     model: AntModel,
@@ -348,7 +327,7 @@ def _write_outputs(
     )
     write_json_atomic(config.sidecar(".config.json"), train_json)
     _write_curve(config, rows)
-    train_mean = float(train_set.y.mean())
+    train_mean = mean_of(train_set.y)
     report = {
         "train_seconds": seconds,
         "train_states": len(train_set),
