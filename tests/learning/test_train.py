@@ -83,6 +83,35 @@ def test_same_seed_same_weights(tiny_data, tmp_path):
     assert all(torch.equal(sd[0][k], sd[1][k]) for k in sd[0])
 
 
+@pytest.mark.parametrize("engine", ["native", "pyg"])
+def test_the_same_run_writes_the_same_bytes(tiny_data, tmp_path, engine):
+    """Two runs of one config (into two folders): the checkpoint, the curve (figure included)
+    and the quality report are the same bytes, but for the wall-clock fields (the curve's
+    seconds column and the report's train_seconds)."""
+    train_dir, val_dir = tiny_data
+    outputs = []
+    for name in ("a", "b"):
+        cfg = TrainConfig(
+            train=str(train_dir),
+            val=str(val_dir),
+            output=str(tmp_path / name / "model.pt"),
+            epochs=2,
+            hidden=8,
+            seed=4,
+            decision_envs=1,
+            decision_sequences=2,
+            engine=engine,
+        )
+        train(cfg, log=lambda m: None)
+        curve = [r[:3] for r in csv.reader(open(cfg.sidecar(".curve.csv")))]
+        quality = json.loads(cfg.sidecar(".quality.json").read_text())
+        assert quality.pop("train_seconds") > 0 and curve[0] == ["epoch", "train_mae", "val_mae"]
+        files = [open(f, "rb").read() for f in (cfg.output, cfg.sidecar(".curve.png"))]
+        outputs.append((files, curve, quality))
+        assert json.loads(cfg.sidecar(".config.json").read_text()).get("engine", "pyg") == engine
+    assert outputs[0] == outputs[1]
+
+
 def test_corrupted_checkpoint_is_a_one_line_error(tmp_path, trained):
     cfg, _ = trained
     bad = tmp_path / "bad.pt"
