@@ -36,9 +36,10 @@ MUTANTS = ROOT / "mutants"
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
-NATIVE_MODULES = ("antplan._native", "antplan._restaurant")
-"""The compiled planners (blockworld, restaurant): each is linked into the mutated copy, or
-its tests would quietly fall back to the slow reference planner and time out."""
+NATIVE_MODULES = ("antplan._native", "antplan._restaurant", "antplan._sage")
+"""The compiled planners (blockworld, restaurant) and training engine: each is linked into the
+mutated copy, or the planners' tests would quietly fall back to the slow reference planner and
+time out, and every training test would fail (a false kill)."""
 
 
 def _native_libraries() -> list[Path]:
