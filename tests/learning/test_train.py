@@ -12,6 +12,7 @@ import torch
 from antplan.cli import main
 from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
+from antplan.learning.checkpoint import load_checkpoint
 from antplan.learning.dataset import load_graphs
 from antplan.learning.estimator import Estimator
 from antplan.learning.train import TrainConfig, _write_curve, predict, train
@@ -164,6 +165,28 @@ def test_cli_train_and_bad_input(tiny_data, tmp_path, capsys):
     assert main(["train", str(tmp_path / "nope"), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("antplan: error:") and "nope" in err
+
+
+@pytest.mark.parametrize("engine", ["native", "pyg"])
+def test_cli_engine_reaches_the_training_record(tiny_data, tmp_path, engine):
+    train_dir, _ = tiny_data
+    out = tmp_path / "model.pt"
+    args = ["train", str(train_dir), "-o", str(out), "--epochs", "1", "--hidden", "8"]
+    assert main([*args, "--engine", engine]) == 0
+    assert load_checkpoint(out).train["engine"] == engine
+
+
+def test_cli_refuses_an_unknown_engine(tiny_data, tmp_path, capsys):
+    out = tmp_path / "model.pt"
+    with pytest.raises(SystemExit) as exc:  # argparse's choices
+        main(["train", str(tiny_data[0]), "-o", str(out), "--engine", "jax"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("antplan: error:") and "--engine" in err[0]
+    assert not out.exists()
+    with pytest.raises(AntplanError, match="engine must be one of"):
+        TrainConfig(train="t", output="m.pt", engine="jax")
+    assert TrainConfig(train="t", output="m.pt", arch="transformer").engine == "pyg"
 
 
 def test_library_messages_go_to_log_or_logging(tiny_data, tmp_path, capsys, caplog):

@@ -77,7 +77,8 @@ class TrainConfig:
     normalise_target: bool = True
     """Train on V_AP / (training mean of V_AP) instead of raw cost units."""
     threads: int = 1
-    """torch intra-op threads while training (1: tiny batches gain nothing from more)."""
+    """torch intra-op threads while training (1: tiny batches gain nothing from more); the
+    native engine runs on one thread."""
     cache_dir: str | None = None
     """Where graph caches go (default: ``<data>/cache``)."""
     decision_envs: int = 16
