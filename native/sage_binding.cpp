@@ -1,12 +1,14 @@
 // Python binding of the native SAGE training engine (module antplan._sage), built with nanobind.
-// Every input is validated here; bad input raises ValueError, never crashes. A Net is not
-// thread-safe: call one Net from one thread at a time.
+// Every input is validated here; bad input raises ValueError, never crashes. A Net runs one call
+// at a time: a call from another thread while train_mae or predict runs (without the GIL) is
+// refused.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <atomic>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -85,9 +87,25 @@ void check_length(const char* what, size_t got, size_t want) {
 struct PyNet {
   Net net;
   int last_batch = 0;  // graphs of the last forward (backward needs as many gradients)
+  std::atomic<bool> busy{false};
+};
+
+//! Marks a Net busy for the scope of a call; a second call meanwhile is a ValueError.
+class Busy {
+ public:
+  explicit Busy(PyNet& n) : n_(n) {
+    if (n_.busy.exchange(true)) throw std::invalid_argument("Net: busy in another thread");
+  }
+  ~Busy() { n_.busy.store(false); }
+  Busy(const Busy&) = delete;
+  Busy& operator=(const Busy&) = delete;
+
+ private:
+  PyNet& n_;
 };
 
 F32Out forward(PyNet& self, const Graphs& g, I64Vec ids) {
+  Busy busy(self);
   const size_t n = ids.shape(0);
   if (n < 1 || n > (1u << 20)) throw std::invalid_argument("forward: 1 to 2^20 graph ids");
   check_ids(self.net, g, ids.data(), n);
@@ -98,12 +116,14 @@ F32Out forward(PyNet& self, const Graphs& g, I64Vec ids) {
 }
 
 void backward(PyNet& self, F32Vec dpred) {
+  Busy busy(self);
   if (self.last_batch == 0) throw std::invalid_argument("backward: call forward first");
   check_length("dpred", dpred.shape(0), size_t(self.last_batch));
   self.net.backward(dpred.data());
 }
 
 F32Out predict(PyNet& self, const Graphs& g, I64Vec ids) {
+  Busy busy(self);
   const size_t n = ids.shape(0);
   check_ids(self.net, g, ids.data(), n);
   std::vector<float> out(n);
@@ -117,6 +137,7 @@ F32Out predict(PyNet& self, const Graphs& g, I64Vec ids) {
 
 nb::tuple train_mae(PyNet& self, const Graphs& g, I64Vec order, F32Vec y, int batch, int64_t k0,
                     int64_t k1) {
+  Busy busy(self);
   const size_t n = order.shape(0);
   check_ids(self.net, g, order.data(), n);
   check_length("y", y.shape(0), size_t(g.size()));
@@ -135,11 +156,13 @@ nb::tuple train_mae(PyNet& self, const Graphs& g, I64Vec order, F32Vec y, int ba
 }
 
 void set_params(PyNet& self, F32Vec p) {
+  Busy busy(self);
   check_length("params", p.shape(0), size_t(self.net.n_params()));
   self.net.set_params(p.data());
 }
 
 void set_adam_state(PyNet& self, F32Vec m, F32Vec v, int64_t step) {
+  Busy busy(self);
   const size_t n = size_t(self.net.n_params());
   check_length("exp_avg", m.shape(0), n);
   check_length("exp_avg_sq", v.shape(0), n);
@@ -205,7 +228,13 @@ NB_MODULE(_sage, m) {
       .def("forward", &forward, "graphs"_a, "ids"_a,
            "Predictions of graphs ids (activations kept for backward).")
       .def("backward", &backward, "dpred"_a, "Gradients of the loss with derivative dpred.")
-      .def("adam_step", [](PyNet& s) { s.net.adam_step(); }, "One Adam update with grad().")
+      .def(
+          "adam_step",
+          [](PyNet& s) {
+            Busy busy(s);
+            s.net.adam_step();
+          },
+          "One Adam update with grad().")
       .def("predict", &predict, "graphs"_a, "ids"_a, "Predictions (no activations kept).")
       .def("train_mae", &train_mae, "graphs"_a, "order"_a, "y"_a, "batch"_a, "k0"_a, "k1"_a,
            "Steps k0..k1-1 of an epoch (MAE + Adam): (sum of |error|, failed step, its loss).");
