@@ -69,10 +69,10 @@ MUTATIONS = [
         "tests/experiments/test_report_paired.py",
     ),
     HandMutation(
-        "5. a squared-error loss instead of the paper's MAE",
-        "learning/train.py",
-        "loss = (pred - y_scaled[g0:g1]).abs().mean()",
-        "loss = (pred - y_scaled[g0:g1]).square().mean()",
+        "5. a squared-error loss instead of the paper's MAE (the PyG engine)",
+        "learning/engine.py",
+        "loss = (pred - y[g0:g1]).abs().mean()",
+        "loss = (pred - y[g0:g1]).square().mean()",
         "tests/learning/test_train_validation.py::test_training_loss_is_the_mae",
     ),
     HandMutation(

@@ -70,12 +70,13 @@ def test_quality_report_is_recomputed_on_the_validation_set(tiny_data, tmp_path)
     assert abs(y.mean() - train_mean) > 1  # the training set would give other numbers
 
 
-def test_training_loss_is_the_mae(tiny_data, tmp_path):
+@pytest.mark.parametrize("engine", ["native", "pyg"])
+def test_training_loss_is_the_mae(tiny_data, tmp_path, engine):
     """A learning rate of 1e-12 leaves the initial weights as they are, so epoch 1's train_mae
     is the MAE of the saved model on the training graphs (in cost units); the squared error of
     the same predictions is a very different number."""
     train_dir, _ = tiny_data
-    cfg, _, rows = _run(tmp_path, "loss", train_dir, None, 1, lr=1e-12)
+    cfg, _, rows = _run(tmp_path, "loss", train_dir, None, 1, lr=1e-12, engine=engine)
     tr, _ = load_graphs(train_dir)
     ck = load_checkpoint(cfg.output)
     pred, y = predict(ck.model, tr, ck.target_scale), tr.y.numpy().astype(float)
