@@ -29,7 +29,6 @@ from antplan.learning.model import AntModel, ModelConfig
 from .conftest import make_dataset, make_restaurant_dataset
 
 DOMAINS = ["blockworld", "restaurant"]
-POOLS = ["mean", "mean+add"]
 
 
 @pytest.fixture(scope="module")
@@ -49,9 +48,17 @@ def one_thread():
     torch.set_num_threads(before)
 
 
-def _model(gs, pool="mean", hidden=16, seed=0) -> AntModel:
+SHAPES = {
+    "mean": dict(pool="mean"),
+    "mean+add": dict(pool="mean+add"),
+    "4-layers-odd-widths": dict(widths=(20, 9, 13, 5), layers=4, hidden=5),
+}
+
+
+def _model(gs, pool="mean", hidden=16, seed=0, **shape) -> AntModel:
     torch.manual_seed(seed)
-    return AntModel(ModelConfig(in_features=gs.x.shape[1], hidden=hidden, pool=pool))
+    config = ModelConfig(in_features=gs.x.shape[1], hidden=hidden, pool=pool, **shape)
+    return AntModel(config)
 
 
 def _targets(gs) -> torch.Tensor:
@@ -73,13 +80,13 @@ def _check_gradients(model: AntModel, native: dict[str, torch.Tensor]) -> None:
         assert err <= 1e-4 * scale[_layer_of(name)], (name, err, scale[_layer_of(name)])
 
 
-@pytest.mark.parametrize("pool", POOLS)
+@pytest.mark.parametrize("shape", SHAPES)
 @pytest.mark.parametrize("domain", DOMAINS)
-def test_every_step_matches_the_pyg_path(graph_sets, domain, pool):
+def test_every_step_matches_the_pyg_path(graph_sets, domain, shape):
     """2 epochs at batch 8: before each step the native engine takes the PyG model's weights and
     Adam state; the step's predictions, loss, gradients and updated weights then agree."""
     gs = graph_sets[domain]
-    model = _model(gs, pool)
+    model = _model(gs, **SHAPES[shape])
     pyg, native = PygEngine(model, 0.01), NativeEngine(model, 0.01)
     y = _targets(gs)
     gen = torch.Generator().manual_seed(0)
