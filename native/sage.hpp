@@ -78,6 +78,8 @@ class Net {
   const std::vector<float>& params() const { return params_; }
   void set_params(const float* p);
   const std::vector<float>& grad() const { return grad_; }
+  //! Replace grad() (e.g. by another implementation's, to check adam_step alone).
+  void set_grad(const float* g) { grad_.assign(g, g + grad_.size()); }
   //! Adam's state: first and second moments (same layout as params) and the step count.
   std::vector<float>& exp_avg() { return m_; }
   std::vector<float>& exp_avg_sq() { return v_; }

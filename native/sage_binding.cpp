@@ -161,6 +161,12 @@ void set_params(PyNet& self, F32Vec p) {
   self.net.set_params(p.data());
 }
 
+void set_grad(PyNet& self, F32Vec g) {
+  Busy busy(self);
+  check_length("grad", g.shape(0), size_t(self.net.n_params()));
+  self.net.set_grad(g.data());
+}
+
 void set_adam_state(PyNet& self, F32Vec m, F32Vec v, int64_t step) {
   Busy busy(self);
   const size_t n = size_t(self.net.n_params());
@@ -218,6 +224,7 @@ NB_MODULE(_sage, m) {
       .def("params", [](const PyNet& s) { return to_numpy(std::vector<float>(s.net.params())); })
       .def("set_params", &set_params, "params"_a)
       .def("grad", [](const PyNet& s) { return to_numpy(std::vector<float>(s.net.grad())); })
+      .def("set_grad", &set_grad, "grad"_a)
       .def("adam_state",
            [](PyNet& s) {
              return nb::make_tuple(to_numpy(std::vector<float>(s.net.exp_avg())),

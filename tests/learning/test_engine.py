@@ -6,15 +6,18 @@ epochs from the same initialisation end at the same weights; the backward pass t
 gradient; the AVX2 and the baseline code paths give the same bits, whatever the batching; bad
 input is refused.
 
-Tolerances (float32: unit roundoff u = 2^-24 = 6e-8). A prediction sums, through 3 layers, a
-few hundred products of values of order 1: |error| <= 1e-5 (1 + |pred|) (measured <= 3e-7). A
-gradient entry sums N x 2C products (N ~ 200-220 nodes of a batch, C <= 16 columns), so its
-rounding error is about N u ~ 1e-5 of the size of the products, which is that of the layer's
-largest gradient entry, not of the entry itself (a bias gradient that cancels to ~0 is all
-rounding): |error| <= 1e-4 x the layer's largest |gradient| (measured <= 4e-5). One Adam step
-moves a weight by at most lr = 0.01 and rounds it to u |w|: |error| <= 1e-6 (measured <= 2e-7).
-Two epochs (~76 steps) run apart: <= 1e-5 (measured <= 3.2e-7; the paths diverge after a few
-hundred steps, as any two float32 orders of summation do: docs/learning.md).
+Tolerances (float32: unit roundoff u = 2^-24 = 6e-8; measured maxima over both domains and the
+three shapes in brackets). A prediction sums, through the layers, a few hundred products of
+values of order 1: |error| <= 1e-5 (1 + |pred|) [2.1e-7; the loss 1.3e-7]. A gradient entry
+sums N x 2C products (N ~ 200-220 nodes of a batch), so its rounding error is about N u ~ 1e-5
+of the size of the products, which is that of the layer's largest gradient entry, not of the
+entry itself (a bias gradient that cancels to ~0 is all rounding): |error| <= 1e-4 x the
+layer's largest |gradient| [3.9e-5]. Given the same gradients, Adam's update agrees within
+4 u max(1, |w|) [1/8 of it]; with each engine's own gradients, within that plus
+4 lr |dg| / (sqrt(v_hat) + eps), what a gradient difference dg can do through one Adam step
+[1/8 of it; at the first step, with v_hat ~ eps^2 for a gradient near 0, that is up to 1e-6].
+Two epochs (76 steps) run apart: <= 1e-5 [2.2e-7; the paths drift apart after a few hundred
+steps, as any two float32 orders of summation do: docs/learning.md].
 """
 
 import numpy as np
@@ -29,6 +32,7 @@ from antplan.learning.model import AntModel, ModelConfig
 from .conftest import make_dataset, make_restaurant_dataset
 
 DOMAINS = ["blockworld", "restaurant"]
+U = 2.0**-24  # float32 unit roundoff
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +84,25 @@ def _check_gradients(model: AntModel, native: dict[str, torch.Tensor]) -> None:
         assert err <= 1e-4 * scale[_layer_of(name)], (name, err, scale[_layer_of(name)])
 
 
+def _check_adam(model: AntModel, opt, new: dict[str, torch.Tensor], step: int) -> None:
+    """Given the same gradients, Adam's update within 4 units of float32 rounding."""
+    for name, p in model.named_parameters():
+        tol = 4 * U * p.detach().abs().clamp(min=1.0)
+        assert bool(((new[name] - p.detach()).abs() <= tol).all()), (step, name)
+
+
+def _check_step(model, opt, new, grads, step: int) -> None:
+    """Each weight within its rounding plus what its gradient's difference can do through one
+    Adam step, 4 lr |dg| / (sqrt(v_hat) + eps): with v_hat ~ eps^2 (a gradient near 0 at the
+    first step) that amplifies a difference of 1e-11 to 1e-6."""
+    for name, p in model.named_parameters():
+        st = opt.state[p]
+        v_hat = st["exp_avg_sq"] / (1 - 0.999 ** int(st["step"]))
+        dg = (grads[name] - p.grad).abs()
+        tol = 4 * U * p.detach().abs().clamp(min=1.0) + 4 * 0.01 * dg / (v_hat.sqrt() + 1e-8)
+        assert bool(((new[name] - p.detach()).abs() <= tol).all()), (step, name)
+
+
 @pytest.mark.parametrize("shape", SHAPES)
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_every_step_matches_the_pyg_path(graph_sets, domain, shape):
@@ -110,11 +133,14 @@ def test_every_step_matches_the_pyg_path(graph_sets, domain, shape):
             pyg.opt.zero_grad(set_to_none=True)
             loss.backward()
             _check_gradients(model, grads)
+            before, state = native.state_dict(), native.net.adam_state()
             pyg.opt.step()
-            native.adam_step()
-            new = native.state_dict()
-            for name, p in model.named_parameters():
-                assert torch.allclose(new[name], p.detach(), rtol=0, atol=1e-6), (steps, name)
+            native.adam_step({name: p.grad for name, p in model.named_parameters()})
+            _check_adam(model, pyg.opt, native.state_dict(), steps)  # Adam alone
+            native.load_weights(before)
+            native.net.set_adam_state(*state)
+            native.adam_step(grads)  # the whole step: own gradients, then Adam
+            _check_step(model, pyg.opt, native.state_dict(), grads, steps)
             steps += 1
     assert steps == 2 * 38  # 300 graphs: 37 batches of 8 and one of 4, twice
 

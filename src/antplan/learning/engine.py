@@ -221,8 +221,10 @@ class NativeEngine:
         self.net.backward(np.asarray(dpred, dtype=np.float32))
         return self._split(self.net.grad())
 
-    def adam_step(self) -> None:
-        """One Adam update with the gradients of the last :meth:`backward`."""
+    def adam_step(self, grads: dict[str, torch.Tensor] | None = None) -> None:
+        """One Adam update with the gradients of the last :meth:`backward` (or ``grads``)."""
+        if grads is not None:
+            self.net.set_grad(self._flat(grads))
         self.net.adam_step()
 
     def predict(self, graphs: GraphSet, scale: float) -> np.ndarray:
