@@ -17,13 +17,14 @@ Both engines run the same training: batches of ``batch_size`` graphs taken in th
 
 tests/learning/test_engine.py compares the two step by step (loss, every gradient, the updated
 weights) on both domains' graphs. After training, the weights are loaded back into the
-AntModel, so the checkpoint and everything downstream are the same for both engines.
+AntModel, so the checkpoint and everything downstream are made the same way on both engines.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
+from types import ModuleType
 
 import numpy as np
 import torch
@@ -40,13 +41,14 @@ STEPS_PER_CALL = 256
 """Native steps per call into C++ (the progress bar moves once per call)."""
 
 Progress = Callable[[Iterable[int], str], Iterable[int]]
+"""Wraps the steps of an epoch (``progress(range(n_steps), "epoch 1/10")``), e.g. a tqdm bar."""
 
 REBUILD_HINT = (
     "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
 )
 
 
-def native_module():
+def native_module() -> ModuleType:
     """The extension module ``antplan._sage``, or an AntplanError saying how to rebuild it."""
     try:
         from antplan import _sage
@@ -176,7 +178,7 @@ class NativeEngine:
             start += size
         return out
 
-    def graphs(self, gs: GraphSet):
+    def graphs(self, gs: GraphSet) -> object:
         """``gs`` as the engine's graph set (converted once per GraphSet object)."""
         cached = self._graphs.get(id(gs))
         if cached is None or cached[0] is not gs:

@@ -148,7 +148,7 @@ class TrainConfig:
 
     def to_json(self) -> dict:
         """The config as JSON; the fields added later (``TRAIN_DEFAULTS``) only where they differ
-        from what older runs had (so a PyG run of the paper's model writes the old bytes)."""
+        from what older runs had (so a PyG run of the paper's model writes the old fields)."""
         out = asdict(self)
         for key, default in TRAIN_DEFAULTS.items():
             if out[key] == default:
@@ -177,8 +177,6 @@ class TrainConfig:
 
 
 Log = Callable[[str], None]
-"""Progress wraps the steps of an epoch (``progress(range(n_steps), "epoch 1/10")``), e.g. a
-tqdm bar."""
 
 _logger = logging.getLogger(__name__)
 
