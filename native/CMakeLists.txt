@@ -27,3 +27,9 @@ install(TARGETS _restaurant LIBRARY DESTINATION antplan)
 nanobind_add_module(_gnn NB_STATIC sage_infer.cpp)
 target_compile_options(_gnn PRIVATE -O3 -ffp-contract=off -fno-fast-math)
 install(TARGETS _gnn LIBRARY DESTINATION antplan)
+
+# The SAGE training engine: no FMA contraction and no fast-math, so that every x86-64 machine
+# computes the same bits (sage.hpp); -fno-math-errno only lets sqrt vectorise (same values).
+nanobind_add_module(_sage NB_STATIC sage_binding.cpp sage.cpp)
+target_compile_options(_sage PRIVATE -O3 -ffp-contract=off -fno-fast-math -fno-math-errno -Wno-psabi)
+install(TARGETS _sage LIBRARY DESTINATION antplan)
