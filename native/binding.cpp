@@ -26,6 +26,7 @@ namespace {
 using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 constexpr int kAbiVersion = 2;
 constexpr int64_t kDefaultMaxNodes = 5'000'000;
@@ -226,6 +227,43 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> lower_bounds(const PyProblem& self,
   return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
 }
 
+//! Graphs of many hand-empty states (graph.state_graphs without a robot node, vectorised there):
+//! (x (B, N, F) float32: the static features with every block's coordinates set to its
+//! location's; dynamic (B, 2, 2k) int64: (location, block) then (block, location) per block).
+nb::tuple state_graphs_rows(F32Mat x_static, F32Mat place_xy, int first_location, int first_block,
+                            int xy, I32Mat blocks) {
+  const size_t N = x_static.shape(0), F = x_static.shape(1), P = place_xy.shape(0);
+  const size_t B = blocks.shape(0), k = blocks.shape(1);
+  if (place_xy.shape(1) != 2 || xy < 0 || size_t(xy) + 2 > F || first_block < 0 ||
+      size_t(first_block) + k > N || first_location < 0)
+    throw std::invalid_argument("layout indices out of range");
+  const int32_t* bl = blocks.data();
+  for (size_t q = 0; q < B * k; ++q)
+    if (bl[q] < 0 || size_t(bl[q]) >= P || size_t(first_location + bl[q]) >= N)
+      throw std::invalid_argument("block location out of range (a held block?)");
+  auto* x = new float[B * N * F > 0 ? B * N * F : 1];
+  auto* dyn = new int64_t[B * 4 * k > 0 ? B * 4 * k : 1];
+  const float *xs = x_static.data(), *pxy = place_xy.data();
+  for (size_t b = 0; b < B; ++b) {
+    float* xb = x + b * N * F;
+    std::copy(xs, xs + N * F, xb);
+    int64_t* src = dyn + b * 4 * k;
+    int64_t* dst = src + 2 * k;
+    for (size_t i = 0; i < k; ++i) {
+      const int32_t l = bl[b * k + i];
+      xb[(first_block + i) * F + xy] = pxy[2 * l];
+      xb[(first_block + i) * F + xy + 1] = pxy[2 * l + 1];
+      const int64_t loc = first_location + l, node = int64_t(first_block + i);
+      src[i] = loc, dst[i] = node;
+      src[k + i] = node, dst[k + i] = loc;
+    }
+  }
+  nb::capsule ox(x, [](void* q) noexcept { delete[] static_cast<float*>(q); });
+  nb::capsule od(dyn, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::make_tuple(nb::ndarray<nb::numpy, float, nb::ndim<3>>(x, {B, N, F}, ox),
+                        nb::ndarray<nb::numpy, int64_t, nb::ndim<3>>(dyn, {B, 2, 2 * k}, od));
+}
+
 //! Admissible lower bounds of solve_to's cost from one state to many exact placements (the
 //! search heuristic of each; no search): (N,) int64.
 nb::ndarray<nb::numpy, int64_t, nb::ndim<1>> bounds_to_many(const PyProblem& self,
@@ -284,7 +322,6 @@ nb::tuple solve_to_many(const PyProblem& self, std::vector<int32_t> blocks, int 
                         nb::ndarray<nb::numpy, int32_t, nb::ndim<2>>(ends, {N, w}, oe));
 }
 
-using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 //! One hand-empty state's GNN graph from its environment's layout (graph.single_state_graph's
 //! common path): (x, kinds, links), x the static features with every block's coordinates
@@ -452,6 +489,9 @@ NB_MODULE(_native, m) {
   m.doc() = "antplan native exact planner: A* over pick-and-place macro steps (C++17).";
   m.def("abi_version", []() { return kAbiVersion; }, "Version of the native planner's Python ABI.");
   m.attr("DEFAULT_MAX_NODES") = kDefaultMaxNodes;
+  m.def("state_graphs_rows", &state_graphs_rows, "x_static"_a, "place_xy"_a, "first_location"_a,
+        "first_block"_a, "xy"_a, "blocks"_a,
+        "Hand-empty states' graphs: (x (B, N, F) float32, dynamic (B, 2, 2k) int64).");
   m.def("state_graph", &state_graph, "x_static"_a, "place_xy"_a, "static_links"_a,
         "first_location"_a, "first_block"_a, "xy"_a, "blocks"_a,
         "One hand-empty state's graph: (x (N, F) float32, kinds (E,) int64, links (E, 2) int64).");

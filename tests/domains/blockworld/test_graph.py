@@ -143,3 +143,22 @@ def test_the_domain_encoder_is_this_module():
     b[0], where = -1, b[0]
     g = enc.state_graphs(env, [State(tuple(b), where, 0)])
     assert (g.dynamic_edges == g.n_nodes).any() and (g.dynamic_edges <= g.n_nodes).all()
+
+
+def test_native_batch_equals_the_numpy_batch(monkeypatch):
+    """Hand-empty states without a robot node take one native call: the same arrays."""
+    import antplan.domains.blockworld.graph as graph
+
+    assert graph._native_graphs is not None
+    for seed in (0, 4):
+        env = generate(seed)
+        rng = np.random.default_rng(seed)
+        states = [env.random_state(rng, robot=int(rng.integers(env.n_locations + 1)))
+                  for _ in range(30)]  # fmt: skip
+        fast = graph.state_graphs(env, states)
+        with monkeypatch.context() as m:
+            m.setattr(graph, "_native_graphs", None)
+            slow = graph.state_graphs(env, states)
+        assert fast.x.dtype == slow.x.dtype and np.array_equal(fast.x, slow.x)
+        assert np.array_equal(fast.dynamic_edges, slow.dynamic_edges)
+        assert np.array_equal(fast.static_edges, slow.static_edges)

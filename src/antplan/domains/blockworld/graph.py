@@ -130,6 +130,12 @@ def _layout(env: Env, robot: bool) -> _Layout:
     return layout
 
 
+try:  # the common case (hand empty, no robot node) in one native call: the same arrays
+    from antplan._native import state_graphs_rows as _native_graphs
+except ImportError:  # pragma: no cover - exercised only without a build
+    _native_graphs = None
+
+
 def n_nodes(env: Env, robot: bool = False) -> int:
     """Number of nodes of every state graph of ``env``."""
     return _layout(env, robot).n_nodes
@@ -240,6 +246,12 @@ def state_graphs(
         blocks, robots = _block_robot_arrays(states)
     blocks = np.asarray(blocks, dtype=np.int64)
     robots = np.asarray(robots, dtype=np.int64)
+    if not robot and blocks.size and blocks.min() >= 0 and _native_graphs is not None:
+        x, dyn = _native_graphs(
+            lay.x_static, lay.place_xy, lay.first_location, lay.first_block, _XY.start,
+            np.ascontiguousarray(blocks, dtype=np.int32),
+        )  # fmt: skip
+        return StateGraphs(x=x, static_edges=lay.static_edges, dynamic_edges=dyn)
     n_states, n_blocks = blocks.shape
     x = np.broadcast_to(lay.x_static, (n_states, *lay.x_static.shape)).copy()
     held = blocks < 0
