@@ -264,7 +264,7 @@ def test_kill_9_midway_then_resume_is_byte_identical(tmp_path, source):
             time.sleep(0.005)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 60  # a loaded machine (the suite runs in parallel)
         while _live_group_members(proc.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert _live_group_members(proc.pid) == [], "worker processes outlived the kill"
@@ -288,9 +288,10 @@ def test_dask_path_equals_local_run(tmp_path):
 
     local, remote = tmp_path / "local", tmp_path / "dask"
     assert datagen(local, "10000:10003", 8) == 0
-    with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
+    with LocalCluster(  # ports and files of its own: safe beside other tests (docs/testing.md)
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+        scheduler_port=0, local_directory=str(tmp_path / "scratch"),
+    ) as cluster:  # fmt: skip
         assert (
             main(
                 [

@@ -15,10 +15,19 @@ from antplan.cli import main
 from markers import requires_native
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _procs import ANTPLAN, children, error_lines, free_port, shards, start, wait_for  # noqa: E402
+from _procs import (  # noqa: E402
+    ANTPLAN,
+    children,
+    dask_scheduler,
+    dask_worker,
+    error_lines,
+    kill_group,
+    shards,
+    start,
+    wait_for,
+)
 
 pytestmark = [pytest.mark.fault, requires_native]
-DASK = str(Path(sys.executable).with_name("dask"))
 RUN = ["datagen", "--envs", "0:24", "--states", "100", "--backend", "native"]
 
 
@@ -33,14 +42,6 @@ def clean(tmp_path_factory):
     return files(folder)
 
 
-def _kill_group(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
-    proc.wait()
-
-
 def test_killed_local_worker_is_one_line_and_the_rerun_resumes(tmp_path, clean):
     out = tmp_path / "out"
     proc = start([*ANTPLAN, *RUN, "--workers", "2", "-o", str(out)])
@@ -51,7 +52,7 @@ def test_killed_local_worker_is_one_line_and_the_rerun_resumes(tmp_path, clean):
         os.kill(workers[0], signal.SIGKILL)
         _, err = proc.communicate(timeout=120)
     finally:
-        _kill_group(proc)
+        kill_group(proc)
     assert proc.returncode == 2, err
     (line,) = error_lines(err)
     assert "datagen: a local worker process died" in line, line
@@ -64,13 +65,9 @@ def test_killed_local_worker_is_one_line_and_the_rerun_resumes(tmp_path, clean):
 
 @pytest.mark.dask
 def test_killed_dask_scheduler_is_one_line_and_the_rerun_resumes(tmp_path, clean):
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
     out = tmp_path / "out"
-    sched = start([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                   "--no-dashboard"])  # fmt: skip
-    worker = start([DASK, "worker", address, "--nworkers", "1", "--nthreads", "1",
-                    "--no-dashboard"])  # fmt: skip
+    sched, address = dask_scheduler(tmp_path)
+    worker = dask_worker(address, tmp_path)
     proc = start([*ANTPLAN, *RUN, "--scheduler", address, "-o", str(out)])
     try:
         wait_for(lambda: shards(out) >= 1, 120, proc)
@@ -78,7 +75,7 @@ def test_killed_dask_scheduler_is_one_line_and_the_rerun_resumes(tmp_path, clean
         _, err = proc.communicate(timeout=120)
     finally:
         for p in (proc, worker, sched):
-            _kill_group(p)
+            kill_group(p)
     assert proc.returncode == 2, err
     (line,) = error_lines(err)
     assert f"datagen: Dask scheduler {address}: connection lost" in line, line
@@ -91,11 +88,8 @@ def test_killed_dask_scheduler_is_one_line_and_the_rerun_resumes(tmp_path, clean
 
 @pytest.mark.dask
 def test_cluster_without_workers_says_so_and_times_out(tmp_path):
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
     out = tmp_path / "out"
-    sched = start([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                   "--no-dashboard"])  # fmt: skip
+    sched, address = dask_scheduler(tmp_path)
     try:
         run = subprocess.run(
             [*ANTPLAN, "datagen", "--envs", "0:2", "--states", "5", "-o", str(out),
@@ -103,7 +97,7 @@ def test_cluster_without_workers_says_so_and_times_out(tmp_path):
             capture_output=True, text=True, timeout=120,
         )  # fmt: skip
     finally:
-        _kill_group(sched)
+        kill_group(sched)
     assert run.returncode == 2, run.stderr
     assert f"Dask scheduler {address} has no workers; waiting for at most 2 s" in run.stderr
     (line,) = error_lines(run.stderr)
