@@ -111,8 +111,6 @@ def _check_against_fd(probs: list) -> None:
 
     with ThreadPoolExecutor(2) as pool:  # each FD call runs in its own temporary directory
         oracle = list(pool.map(fd_solve, probs))
-    assert any(env.obstacles for env, _, _ in probs)
-    assert any(s.held >= 0 for _, s, _ in probs)
     for (env, state, goal), ref in zip(probs, oracle, strict=True):
         assert ref.status is Status.SOLVED, (env.seed, state, goal, ref.stats)
         got = native.solve(env, state, goal)
@@ -121,18 +119,39 @@ def _check_against_fd(probs: list) -> None:
         assert validate(env, state, got.actions, goal).cost == got.cost
 
 
+def _covers_obstacles_and_held_blocks(probs: list) -> None:
+    assert any(env.obstacles for env, _, _ in probs)
+    assert any(s.held >= 0 for _, s, _ in probs)
+
+
+FD_PARTS = 4
+"""The default check's 100 problems in four tests of 25 (every fourth problem), so that a
+parallel run (docs/testing.md) spreads them over its workers instead of ending on one."""
+
+
+def _fd_problems() -> list:
+    return problems(100, seed=2026, env_seeds=range(10000, 10030), max_exact=2)
+
+
+def test_the_fast_downward_problems_cover_obstacles_and_held_blocks():
+    _covers_obstacles_and_held_blocks(_fd_problems())
+
+
 @pytest.mark.fd
-def test_native_matches_fast_downward():
-    """100 problems (3,000 under ``-m slow``): identical optimal costs; every native plan
-    replays with its cost. (Each Fast Downward call costs about 0.45 s, most of it the
+@pytest.mark.parametrize("part", range(FD_PARTS))
+def test_native_matches_fast_downward(part):
+    """100 problems in all (3,000 under ``-m slow``): identical optimal costs; every native
+    plan replays with its cost. (Each Fast Downward call costs about 0.45 s, most of it the
     translator, so the count is what the default suite's time allows.)"""
-    _check_against_fd(problems(100, seed=2026, env_seeds=range(10000, 10030), max_exact=2))
+    _check_against_fd(_fd_problems()[part::FD_PARTS])
 
 
 @pytest.mark.slow
 @pytest.mark.fd
 def test_native_matches_fast_downward_slow():
-    _check_against_fd(problems(3000, seed=7, env_seeds=range(10100, 10400), max_exact=2))
+    probs = problems(3000, seed=7, env_seeds=range(10100, 10400), max_exact=2)
+    _covers_obstacles_and_held_blocks(probs)
+    _check_against_fd(probs)
 
 
 def test_native_matches_python_reference():

@@ -249,33 +249,52 @@ def _oracle(env, state, goal, searches, time_limit: float) -> int | None:
     return r.cost if r.solved else None
 
 
+KINDS = {"serve-water", "serve-coffee", "serve-sandwich", "serve-fruit", "clean", "clear",
+         "place", "exact"}  # fmt: skip
+
+
+def _hard(probs: list) -> list:
+    """The problems whose goal does not hold at the start (a goal that holds costs 0: every
+    action costs > 0, so ``env.satisfies`` is the oracle of the others)."""
+    return [p for p in probs if not p[0].satisfies(p[1], p[2])]
+
+
 def _compare_with_fd(native, probs, searches, time_limit: float) -> int:
-    """Native costs equal the oracle's; returns how many problems Fast Downward checked (a goal
-    that already holds costs 0: every action costs > 0, so ``env.satisfies`` is the oracle)."""
-    hard = [p for p in probs if not p[0].satisfies(p[1], p[2])]
+    """Native costs equal the oracle's; returns how many problems Fast Downward checked."""
+    hard = _hard(probs)
     for env, state, goal, _ in probs:
         if env.satisfies(state, goal):
             assert check_plan(env, native, state, goal) == 0
     with ThreadPoolExecutor(2) as pool:
         want = list(pool.map(lambda p: _oracle(*p[:3], searches, time_limit), hard))
-    kinds = set()
     for (env, state, goal, kind), w in zip(hard, want, strict=True):
         assert w is not None, (kind, str(goal))
         assert check_plan(env, native, state, goal) == w, (kind, str(goal), state)
-        kinds.add(kind)
-    assert kinds >= {"serve-water", "serve-coffee", "serve-sandwich", "serve-fruit", "clean",
-                     "clear", "place", "exact"}  # fmt: skip
     return len(hard)
+
+
+FD_PARTS = 4
+"""The default check's problems in four tests (every fourth problem), so that a parallel run
+(docs/testing.md) spreads them over its workers instead of ending on one."""
+
+
+@pytest.fixture(scope="module")
+def fd_problems(native):
+    return problems(native, seed=4, n_envs=2, n_states=2, budget=650, exact=4)
+
+
+def test_the_fast_downward_problems_cover_every_family_held_and_dirty_objects(fd_problems):
+    assert sum(1 for _, s, _, _ in fd_problems if s.held >= 0) >= 10
+    assert sum(1 for _, s, _, _ in fd_problems if s.dirty) >= 50
+    hard = _hard(fd_problems)
+    assert len(hard) >= 150 and {kind for *_, kind in hard} >= KINDS
 
 
 @pytest.mark.fd
 @requires_fd
-def test_matches_fast_downward(native):
-    probs = problems(native, seed=4, n_envs=2, n_states=2, budget=650, exact=4)
-    held = sum(1 for _, s, _, _ in probs if s.held >= 0)
-    dirty = sum(1 for _, s, _, _ in probs if s.dirty)
-    assert held >= 10 and dirty >= 50
-    assert _compare_with_fd(native, probs, (LMCUT, PORTFOLIO), time_limit=20) >= 150
+@pytest.mark.parametrize("part", range(FD_PARTS))
+def test_matches_fast_downward(native, fd_problems, part):
+    _compare_with_fd(native, fd_problems[part::FD_PARTS], (LMCUT, PORTFOLIO), time_limit=20)
 
 
 SLOW_ENVS = 10
@@ -301,4 +320,5 @@ def test_matches_fast_downward_many(native, slow_problems, env_index):
     # the portfolio first: LM-cut alone spends its whole limit on some fruit bowls (a first
     # run with LM-cut first reached problem 700 of 2,028 in 50 minutes); LM-cut is the
     # fallback for the crowded clear tasks, the reference the last resort
+    assert {kind for *_, kind in _hard(probs)} >= KINDS
     assert _compare_with_fd(native, probs, (PORTFOLIO, LMCUT), time_limit=300) >= 190
