@@ -162,7 +162,9 @@ def run_tests(
         f" mutation._unhook_editable_install(); sys.path.insert(0, {str(src)!r});"
         " import pytest; sys.exit(pytest.main(sys.argv[1:]))"
     )
-    args = [sys.executable, "-c", code, "-q", "-x", "-p", "no:randomly", *tests]
+    # -n 0: in this process (addopts' -n auto would run the tests in xdist workers, which
+    # import the installed antplan, not the mutated copy)
+    args = [sys.executable, "-c", code, "-q", "-x", "-n", "0", "-p", "no:randomly", *tests]
     env = {**os.environ, **(env or {})}
     return subprocess.run(args, cwd=ROOT, env=env, check=False, capture_output=capture, text=True)
 

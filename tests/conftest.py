@@ -1,4 +1,5 @@
-"""Shared fixtures (small generated environments) and the ``fd`` marker's skip."""
+"""Shared fixtures (small generated environments), the ``fd`` marker's skip, and what keeps
+parallel workers apart (docs/testing.md): Hypothesis's files in the worker's temporary folder."""
 
 import numpy as np
 import pytest
@@ -12,6 +13,28 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("fd") is not None:
             item.add_marker(requires_fd)
+
+
+@pytest.hookimpl(optionalhook=True)  # a pytest-xdist hook
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto`` (in ``addopts``): pytest-xdist's count (one worker per physical core), but
+    no workers when every argument names single tests (``path::test``): they run in this
+    process, as with ``-n 0``, since starting the workers would take longer than the tests."""
+    if config.args and all("::" in arg for arg in config.args):
+        return 0
+    return None  # xdist's own count
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _hypothesis_files_of_this_worker(tmp_path_factory):
+    """Hypothesis's files (its constants cache; the example database of a test that keeps the
+    default one) go to this worker's temporary folder, not to ``.hypothesis/`` of the checkout,
+    where every worker, and every run, would share them."""
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    set_hypothesis_home_dir(tmp_path_factory.mktemp("hypothesis"))
+    yield
+    set_hypothesis_home_dir(None)
 
 
 @pytest.fixture(scope="session")
