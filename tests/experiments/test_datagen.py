@@ -288,9 +288,10 @@ def test_dask_path_equals_local_run(tmp_path):
 
     local, remote = tmp_path / "local", tmp_path / "dask"
     assert datagen(local, "10000:10003", 8) == 0
-    with LocalCluster(  # ports and files of its own: safe beside other tests (docs/testing.md)
+    with LocalCluster(  # ports (0: no 8787) and files of its own (docs/testing.md)
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
-        scheduler_port=0, local_directory=str(tmp_path / "scratch"),
+        scheduler_port=0, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        local_directory=str(tmp_path / "scratch"),
     ) as cluster:  # fmt: skip
         assert (
             main(

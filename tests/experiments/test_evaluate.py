@@ -148,9 +148,10 @@ def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
     from dask.distributed import LocalCluster
 
     cfg, folder = results
-    with LocalCluster(  # ports and files of its own: safe beside other tests (docs/testing.md)
+    with LocalCluster(  # ports (0: no 8787) and files of its own (docs/testing.md)
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
-        scheduler_port=0, local_directory=str(tmp_path / "scratch"),
+        scheduler_port=0, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        local_directory=str(tmp_path / "scratch"),
     ) as cluster:  # fmt: skip
         run_evaluation(cfg, tmp_path / "out", scheduler=cluster.scheduler_address)
     a, b = ev.load_rows(folder), ev.load_rows(tmp_path / "out")

@@ -61,12 +61,14 @@ def start(cmd: list[str], log: Path | None = None) -> subprocess.Popen:
 def dask_scheduler(folder: Path, timeout: float = 120) -> tuple[subprocess.Popen, str]:
     """A ``dask scheduler`` on 127.0.0.1 and its address, once it listens.
 
-    It binds port 0 (the system picks a free one) and writes its address into a scheduler file
-    in ``folder``: no port is chosen first and bound later, which another test running at the
-    same time could take in between. Its log goes to ``folder / "scheduler.log"``.
+    It binds port 0 (the system picks a free one), for the scheduler and for its HTTP server
+    (which serves /health and /metrics even without the dashboard), and writes its address into
+    a scheduler file in ``folder``: no port is chosen first and bound later, which another test
+    running at the same time could take in between. Its log goes to ``folder / "scheduler.log"``.
     """
     info = folder / "scheduler.json"
     proc = start([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                  "--dashboard-address", "127.0.0.1:0",  # its HTTP server: 8787 otherwise
                   "--scheduler-file", str(info)], log=folder / "scheduler.log")  # fmt: skip
 
     def address() -> str | None:
