@@ -68,6 +68,10 @@ EXTRA_POLICIES = ("oracle-h",)
 with the expected myopic cost of the next H tasks (issue 15's horizon option)."""
 ALL_POLICIES = POLICY_NAMES + EXTRA_POLICIES
 """Every policy :func:`make_planner` builds."""
+ACCEPT_RULES = ("all", "below-myopic")
+"""Which candidates A.P. may choose: ``all`` (Alg. 1, Eq. 2) or ``below-myopic``, only those
+whose V is below the myopic end state's (the restaurant follow-up's rule), then the least
+cost + w V among them and the myopic end state."""
 ORACLES = ("oracle-ap", "oracle-prep", "oracle-h")
 """The policies that use exact planning values (no model, many more planner calls)."""
 LEARNED = ("ap", "prep-myopic", "prep-ap")
@@ -288,7 +292,7 @@ def _branch_and_bound(planner: Planner, env: Env, state: State, cands, costs, ke
 
 def _pruned_oracle(
     planner: Planner, estimator: ValueEstimator, env: Env, state: State, first: tuple,
-    cands: Sequence[State], weight: float, prune_from: int = 3,
+    cands: Sequence[State], weight: float, prune_from: int = 3, accept: str = "all",
 ) -> tuple[list, np.ndarray, np.ndarray] | None:  # fmt: skip
     """The oracle's argmin of cost + ``weight`` x exact V_AP(settled end state) by branch and
     bound: (plans, costs, estimates) whose :meth:`Anticipatory._pick` is that of planning and
@@ -298,7 +302,9 @@ def _pruned_oracle(
     the plan cost + ``weight`` x the V_AP of the V_AP planner's ``end_bounds`` (any end state a
     plan to the candidate can reach); each is planned while its key is within the best exact
     total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
-    others keep their keys (totals above the minimum) and ``plans[i]`` None; a candidate beyond
+    others keep their keys (totals above the minimum) and ``plans[i]`` None; under
+    ``accept="below-myopic"`` a candidate whose exact V is not below the myopic end state's
+    neither wins nor bounds; a candidate beyond
     the node limit gets an infinite cost. None (plan them all) without those methods."""
     if not isinstance(estimator, ExactVAP) or len(cands) < prune_from or not _bounds(planner):
         return None
@@ -310,6 +316,7 @@ def _pruned_oracle(
     exact0 = estimator.rows(env, [env.settle(first[2])])
     matrix = np.concatenate([exact0, vplanner.end_bounds(env, cands[1:], goals)]).astype(np.int64)
     key = costs + weight * expected_cost(env, matrix)
+    v0 = expected_cost(env, exact0)[0]
     plans: list = [first] + [None] * (len(cands) - 1)
 
     def total(i: int, cost: int, end: State, best: float) -> float | None:
@@ -318,7 +325,10 @@ def _pruned_oracle(
         if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
             return None  # bounded at its actual end: no exact V_AP needed
         matrix[i] = estimator.rows(env, [settled])[0]
-        return float(cost + weight * expected_cost(env, matrix[i : i + 1])[0])
+        value = expected_cost(env, matrix[i : i + 1])[0]
+        if accept == "below-myopic" and not value < v0:
+            return None  # not acceptable: it can never be chosen, nor bound the others
+        return float(cost + weight * value)
 
     _branch_and_bound(planner, env, state, cands, costs, key, total)
     return plans, costs, expected_cost(env, matrix)
@@ -345,6 +355,8 @@ class Anticipatory:
     ``weight`` w scores V*_{s'}(s0) + w estimate(s') (the paper: 1; the restaurant follow-up
     ranks by cost + 5 V). From ``prune_from`` candidates on, the candidates' plans are branched
     and bounded where the planner gives bounds (:data:`PRUNE_FROM`; the same choice).
+    ``accept="below-myopic"`` lets it choose only candidates whose V is below the myopic end
+    state's (:data:`ACCEPT_RULES`).
     """
 
     def __init__(
@@ -358,9 +370,13 @@ class Anticipatory:
         generator: str = ALG1,
         weight: float = 1.0,
         prune_from: int = PRUNE_FROM,
+        accept: str = "all",
     ):
         if not (isinstance(weight, int | float) and 0 < weight < float("inf")):
             raise AntplanError(f"A.P. weight: expected a positive number, got {weight!r}")
+        if accept not in ACCEPT_RULES:
+            known = ", ".join(ACCEPT_RULES)
+            raise AntplanError(f"A.P. acceptance rule '{accept}': expected one of {known}")
         self.estimator = estimator
         self.planner = planner
         self.name = name
@@ -369,6 +385,7 @@ class Anticipatory:
         self.generator = generator
         self.weight = float(weight)
         self.prune_from = prune_from
+        self.accept = accept
         self.prepare = None
 
     def candidates(self, env: Env, state: State, task: Task) -> tuple[Decision, list[State]]:
@@ -397,6 +414,8 @@ class Anticipatory:
         est = self.estimator
         if not (self.exact_ends and self.generator == ALG1 and isinstance(est, ExactVAP)):
             return None
+        if self.accept != "all":
+            return None
         if est.planner not in (None, self.planner) or not has(planner, Capability.EXACT_DECIDE):
             return None
         d = planner.exact_decide(env, state, task, goal_of(task), self.max_candidates, self.weight)
@@ -423,7 +442,8 @@ class Anticipatory:
         elif len(cands) >= self.prune_from and _prunes(planner, self.estimator):
             # the same choice, fewer candidates planned
             estimates = self._estimate(env, cands)
-            costs = _pruned_costs(planner, env, state, cands, myopic.cost, self.weight * estimates)
+            wv = np.where(self._accepted(estimates), self.weight * estimates, np.inf)
+            costs = _pruned_costs(planner, env, state, cands, myopic.cost, wv)
             best, stats = self._pick(costs, estimates)
         else:
             rest = _candidate_costs(planner, env, state, cands[1:])
@@ -454,8 +474,9 @@ class Anticipatory:
         candidate it never planned)."""
         first = (myopic.cost, myopic.actions, myopic.end_state)
         pruned = _pruned_oracle(
-            planner, self.estimator, env, state, first, cands, self.weight, self.prune_from
-        )
+            planner, self.estimator, env, state, first, cands, self.weight, self.prune_from,
+            self.accept,
+        )  # fmt: skip
         if pruned is not None:
             plans, costs, estimates = pruned
             best, stats = self._pick(costs, estimates)
@@ -481,7 +502,7 @@ class Anticipatory:
         (:func:`_bounded_exact`)."""
         scored = [env.settle(s) for s in scored]
         w, estimates = self.weight, None
-        if costs is not None:
+        if costs is not None and self.accept == "all":  # the bound prunes on the totals alone
             # argmin(costs + w V) = argmin(costs / w + V): the pruning works on the latter
             scaled = costs if w == 1 else costs / w
             estimates = _bounded_exact(self.estimator, env, scored, scaled)
@@ -498,6 +519,7 @@ class Anticipatory:
         """argmin(costs + weight x estimates), ties to the myopic end state, and its stats."""
         w = self.weight
         total = costs + estimates if w == 1 else costs + w * estimates
+        total = np.where(self._accepted(estimates), total, np.inf)
         best = int(np.argmin(total))
         if not total[best] < total[0]:
             best = 0  # ties (and NaN-free equality) keep the myopic end state and plan
@@ -507,6 +529,13 @@ class Anticipatory:
             "myopic_estimate": float(estimates[0]),
         }
         return best, stats
+
+    def _accepted(self, estimates: np.ndarray) -> np.ndarray:
+        """Which candidates may be chosen (the myopic end state always): bool (N,)."""
+        ok = np.ones(len(estimates), dtype=bool)
+        if self.accept == "below-myopic":
+            ok[1:] = estimates[1:] < estimates[0]
+        return ok
 
 
 class Prepared:
@@ -556,6 +585,30 @@ def candidate_generator(domain: str, text: str) -> str:
     return str(parse_generator(text, known))
 
 
+WEIGHTED = ("ap", "prep-ap", "oracle-ap", "oracle-prep", "oracle-h")
+"""The policies that choose by cost + w V: ``NAME@wW`` runs one at weight ``W`` whatever the
+experiment's weight (e.g. ``ap@w1``, the paper's cost + V beside the follow-up's cost + 5 V)."""
+
+
+def parse_policy(name: str) -> tuple[str, float | None]:
+    """``(policy, weight)`` of a policy name, ``weight`` None unless it is ``NAME@wW``; a
+    one-line :class:`AntplanError` for an unknown policy or a bad weight."""
+    base, sep, tail = name.partition("@")
+    if base not in ALL_POLICIES:
+        raise AntplanError(f"unknown planner '{name}' (known: {', '.join(ALL_POLICIES)})")
+    if not sep:
+        return base, None
+    if base not in WEIGHTED:
+        raise AntplanError(f"planner '{name}': only {', '.join(WEIGHTED)} take a weight (NAME@wW)")
+    try:
+        weight = float(tail[1:]) if tail.startswith("w") else float("nan")
+    except ValueError:
+        weight = float("nan")
+    if not 0 < weight < 1e6:
+        raise AntplanError(f"planner '{name}': expected NAME@wW with W a number above 0")
+    return base, weight
+
+
 def make_planner(
     name: str,
     estimator: ValueEstimator | None = None,
@@ -568,6 +621,7 @@ def make_planner(
     horizon_samples: int = 64,
     prep_method: str = "hill-climb",
     ap_weight: float = 1.0,
+    accept: str = "all",
 ):
     """The sequence policy called ``name`` (one of :data:`POLICY_NAMES` or
     :data:`EXTRA_POLICIES`) on backend ``planner`` (default: each env's domain default
@@ -577,21 +631,32 @@ def make_planner(
     policies prepare with ``prep_method`` (:data:`antplan.anticipation.prepare.METHODS`) for
     ``prep_iterations`` rounds or steps; ``oracle-prep`` hill-climbs on the exact V_AP, for
     :data:`ORACLE_PREP_ROUNDS` rounds when ``prep_method`` is not ``hill-climb``. Every A.P.
-    policy scores plan cost + ``ap_weight`` x V (the paper: 1)."""
+    policy scores plan cost + ``ap_weight`` x V (the paper: 1; ``NAME@wW``: W) and chooses
+    among the candidates ``accept`` allows (:data:`ACCEPT_RULES`)."""
     from antplan.anticipation.prepare import METHODS
 
-    if name not in ALL_POLICIES:
-        raise AntplanError(f"unknown planner '{name}' (known: {', '.join(ALL_POLICIES)})")
+    label = name
+    name, weight = parse_policy(name)
+    ap_weight = ap_weight if weight is None else weight
     if prep_method not in METHODS:
         known = ", ".join(METHODS)
         raise AntplanError(f"preparation method '{prep_method}': expected one of {known}")
     if name == "myopic":
         return Myopic(planner)
     opts = {"max_candidates": max_candidates, "generator": generator, "weight": ap_weight}
+    opts["accept"] = accept
+    policy = _policy(name, estimator, planner, opts, prep_iterations, prep_method,
+                     horizon, horizon_samples)  # fmt: skip
+    policy.name = label
+    return policy
+
+
+def _policy(name, estimator, planner, opts, prep_iterations, prep_method, horizon, samples):
+    """:func:`make_planner`'s policy ``name`` (a known base name) with the A.P. options."""
     if name == "oracle-h":
         from antplan.anticipation.horizon import horizon_estimator
 
-        est = horizon_estimator(horizon, horizon_samples, planner)
+        est = horizon_estimator(horizon, samples, planner)
         return Anticipatory(est, planner, name="oracle-h", exact_ends=True, **opts)
     if name in ORACLES:
         est = exact_estimator(planner)

@@ -34,6 +34,7 @@ FLAGS = {
     "prep_method": "--prep-method",
     "task_mix": "--task-mix",
     "ap_weight": "--ap-weight",
+    "accept": "--accept",
 }
 
 
@@ -215,6 +216,32 @@ def add_candidates_option(
         help="candidate generator of the A.P. policies: alg1 (the paper's Alg. 1) or a "
         f"domain's own ({_generator_names()}; K objects relocated or edits combined, "
         f"docs/beyond-alg1.md); default: {default_help or default}",
+    )
+
+
+def add_ap_options(
+    p: argparse.ArgumentParser, weight: float | None = 1.0, accept: str | None = "all"
+) -> None:
+    """``--ap-weight W`` and ``--accept RULE`` of the A.P. policies; a default None leaves the
+    caller's own (a reproduce scale's)."""
+    from antplan.anticipation.planners import ACCEPT_RULES
+
+    said = "the scale's (restaurant: 5, the follow-up's)" if weight is None else f"{weight:g}"
+    p.add_argument(
+        "--ap-weight",
+        type=float,
+        default=weight,
+        metavar="W",
+        help="A.P. policies choose argmin of plan cost + W x V (the paper: 1; the restaurant "
+        f"follow-up: 5; a policy NAME@wW uses W); default: {said}",
+    )
+    p.add_argument(
+        "--accept",
+        choices=ACCEPT_RULES,
+        default=accept,
+        help="which candidates A.P. may choose: all (Alg. 1) or below-myopic (only those whose"
+        " V is below the myopic end state's, the restaurant follow-up's rule); default: "
+        + (accept or "the scale's (all)"),
     )
 
 

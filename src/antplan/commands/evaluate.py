@@ -6,6 +6,7 @@ import argparse
 
 from antplan.commands._flags import (
     Deprecated,
+    add_ap_options,
     add_backend_option,
     add_candidates_option,
     add_config_option,
@@ -105,14 +106,7 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
         help="preparation rounds: hill-climbing rounds, or annealing steps with --prep-method"
         " anneal (default: 200; the follow-up anneals for 5000)",
     )
-    p.add_argument(
-        "--ap-weight",
-        type=float,
-        default=1.0,
-        metavar="W",
-        help="A.P. policies choose argmin of plan cost + W x V (default: 1, the paper's; the"
-        " restaurant follow-up ranks by cost + 5 V)",
-    )
+    add_ap_options(p)
     p.add_argument(
         "--prep-method",
         choices=("hill-climb", "anneal"),
@@ -178,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
             task_mix=args.task_mix,
             prep_method=args.prep_method,
             ap_weight=args.ap_weight,
+            accept=args.accept,
         )
         flags.check_scheduler(args.scheduler)
         try:

@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from antplan.commands._flags import add_candidates_option, add_config_option, add_domain_option
+from antplan.commands._flags import (
+    add_ap_options,
+    add_candidates_option,
+    add_config_option,
+    add_domain_option,
+)
 from antplan.commands._parallel import add_parallel_options
 
 DESCRIPTION = """\
@@ -62,6 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="states the data sets label (datagen --state-source; default: random)",
     )
     add_candidates_option(p, default=None, default_help=_scale_candidates())
+    add_ap_options(p, weight=None, accept=None)
     add_domain_option(p)
     add_config_option(p)
     p.set_defaults(func=run)
@@ -139,6 +145,8 @@ def run(args: argparse.Namespace) -> int:
                 state_source=args.state_source,
                 world=world,
                 candidates=candidates,
+                ap_weight=args.ap_weight,
+                accept=args.accept,
             )
         finally:
             bars.close()

@@ -35,11 +35,13 @@ from antplan import __version__
 from antplan.anticipation.cost import MIXES, draw_sequence
 from antplan.anticipation.labels import verify_shard, write_certified
 from antplan.anticipation.planners import (
+    ACCEPT_RULES,
     ALL_POLICIES,
     LEARNED,
     MAX_CANDIDATES,
     ORACLES,
     candidate_generator,
+    parse_policy,
 )
 from antplan.anticipation.prepare import METHODS as PREP_METHODS
 from antplan.core.candidates import ALG1, GeneratorError
@@ -100,6 +102,7 @@ _JSON_KINDS: dict[str, type | tuple[type, ...]] = {
     "task_mix": str,
     "prep_method": str,
     "ap_weight": (int, float),
+    "accept": str,
 }
 _DEFAULTS_LEFT_OUT = {
     "domain": DEFAULT_DOMAIN,
@@ -109,6 +112,7 @@ _DEFAULTS_LEFT_OUT = {
     "task_mix": "ptau",
     "prep_method": "hill-climb",
     "ap_weight": 1.0,
+    "accept": "all",
 }
 """Fields left out of :meth:`ExperimentConfig.to_json` at these values (older folders stay
 byte-identical and resumable)."""
@@ -167,7 +171,10 @@ class ExperimentConfig:
     steps; it needs the domain's ``relocate``)."""
     ap_weight: float = 1.0
     """w of every A.P. policy's choice, argmin of plan cost + w V (the paper: 1; the restaurant
-    follow-up: 5)."""
+    follow-up: 5); a policy named ``NAME@wW`` uses W instead."""
+    accept: str = "all"
+    """Which candidates the A.P. policies may choose: ``all`` (Alg. 1) or ``below-myopic``
+    (only those whose V is below the myopic end state's: the restaurant follow-up's rule)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "envs", tuple(int(x) for x in self.envs))
@@ -200,10 +207,13 @@ class ExperimentConfig:
             except AntplanError as exc:
                 raise ConfigError("task_mix", self.task_mix, str(exc)) from None
         listed = ",".join(self.policies)
-        unknown = [p for p in self.policies if p not in ALL_POLICIES]
+        unknown = [p for p in self.policies if not _known_policy(p)]
         if unknown or not self.policies or len(set(self.policies)) != len(self.policies):
-            problem = f"expected distinct names from {', '.join(ALL_POLICIES)}"
+            problem = f"expected distinct names from {', '.join(ALL_POLICIES)} (or NAME@wW)"
             raise ConfigError("policies", listed, problem)
+        if self.accept not in ACCEPT_RULES:
+            known = ", ".join(ACCEPT_RULES)
+            raise ConfigError("accept", self.accept, f"expected one of {known}")
         if self.needs_model and not self.model:
             learned = f"{', '.join(LEARNED[:-1])} and {LEARNED[-1]}"
             raise ConfigError("model", "", f"needed by {learned} (policies {listed})")
@@ -224,7 +234,7 @@ class ExperimentConfig:
 
     @property
     def needs_model(self) -> bool:
-        return any(p in LEARNED for p in self.policies)
+        return any(parse_policy(p)[0] in LEARNED for p in self.policies)
 
     @property
     def seeds(self) -> range:
@@ -235,7 +245,11 @@ class ExperimentConfig:
 
     def policies_for(self, env_seed: int) -> tuple[str, ...]:
         """The policies that run on environment ``env_seed``."""
-        return tuple(p for p in self.policies if p not in ORACLES or self.runs_oracles(env_seed))
+        return tuple(
+            p
+            for p in self.policies
+            if parse_policy(p)[0] not in ORACLES or self.runs_oracles(env_seed)
+        )
 
     def to_json(self) -> dict[str, Any]:
         data = {_JSON_KEYS.get(k, k): v for k, v in asdict(self).items()}
@@ -278,6 +292,14 @@ class ExperimentConfig:
         return domain.generate(env_seed, domain.config_from_json(self.world))
 
 
+def _known_policy(name: str) -> bool:
+    try:
+        parse_policy(name)
+    except AntplanError:
+        return False
+    return True
+
+
 # -- seeds ------------------------------------------------------------------------------------
 def sequence_streams(cfg: ExperimentConfig, env_seed: int, sequence: int):
     """(start-state, task, preparation) generators of one sequence (the same for all policies)."""
@@ -315,7 +337,7 @@ def build_policies(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, A
     from antplan.planning import get_planner
 
     backend = get_planner(cfg.backend, domain=cfg.domain)
-    est = load_estimator(cfg.model) if any(n in LEARNED for n in names) else None
+    est = load_estimator(cfg.model) if any(parse_policy(n)[0] in LEARNED for n in names) else None
     opts = {
         "prep_iterations": cfg.prep_iterations,
         "max_candidates": cfg.max_candidates,
@@ -324,6 +346,7 @@ def build_policies(cfg: ExperimentConfig, names: tuple[str, ...]) -> dict[str, A
         "horizon_samples": cfg.horizon_samples,
         "prep_method": cfg.prep_method,
         "ap_weight": cfg.ap_weight,
+        "accept": cfg.accept,
     }
     return {n: make_planner(n, est, backend, **opts) for n in names}
 

@@ -51,7 +51,34 @@ LABELS = {
     "oracle-prep": "Oracle Prep + A.P. (exact V_AP)",
 }
 ORDER = POLICY_NAMES
-"""The order of policies in tables and figures."""
+"""The order of policies in tables and figures (a ``NAME@wW`` variant follows its policy)."""
+
+
+def label(p: str) -> str:
+    """A policy's name in tables and figures: ``ap@w1`` -> ``A.P. (cost + 1 V)``."""
+    base, sep, tail = p.partition("@")
+    name = LABELS.get(base, base)
+    return f"{name} (cost + {tail[1:]} V)" if sep and tail.startswith("w") else name
+
+
+def ordered(policies) -> list[str]:
+    """``policies`` in :data:`ORDER`, each ``NAME@wW`` after its policy (by W), others last."""
+
+    def key(p: str) -> tuple:
+        base, sep, tail = p.partition("@")
+        rank = ORDER.index(base) if base in ORDER else len(ORDER)
+        return (rank, bool(sep), tail if rank == len(ORDER) or not sep else _weight(tail), p)
+
+    return sorted(policies, key=key)
+
+
+def _weight(tail: str) -> float:
+    try:
+        return float(tail[1:])
+    except ValueError:
+        return float("inf")
+
+
 N_BOOT = 10_000
 BOOT_SEED = 0
 BOOT_CHUNK = 250
@@ -270,7 +297,7 @@ def policy_entry(
     n_seq = own.sequences
     entry = {
         "planner": p,
-        "label": LABELS.get(p, p),
+        "label": label(p),
         "environments": own.environments,
         "sequences": n_seq,
         "tasks": int(mask.sum()),
@@ -392,7 +419,7 @@ def summarise(
     if isinstance(published, str):
         published = published_figures(published)
     panels = Panels(sequences(rows))
-    policies = [p for p in ORDER if p in panels.seqs] + sorted(set(panels.seqs) - set(ORDER))
+    policies = ordered(panels.seqs)
     table = [policy_entry(rows, panels, p, published) for p in policies]
     return {"statistics": STATISTICS, "table": table, "oracle_fraction": oracle_fraction(panels)}
 
@@ -565,7 +592,7 @@ def _draw_lines(ax, costs, planners, title: str) -> None:
         n = len(by_env)
         half = 1.96 * by_env.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else 0 * mean
         style = "--" if p.startswith("oracle") else "-"
-        (line,) = ax.plot(x, mean, style, marker="o", ms=3, label=LABELS.get(p, p))
+        (line,) = ax.plot(x, mean, style, marker="o", ms=3, label=label(p))
         ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.15, lw=0)
         ax.set_xticks(x)
     ax.set_xlabel("task index in the sequence")
@@ -584,7 +611,7 @@ def cost_by_index_png(rows: dict[str, np.ndarray], path: str | Path) -> None:
     from matplotlib.figure import Figure
 
     costs = sequence_costs(rows)
-    planners = [p for p in ORDER if p in costs] + sorted(set(costs) - set(ORDER))
+    planners = ordered(costs)
     all_keys = set().union(*(set(v) for v in costs.values()))
     full = [p for p in planners if set(costs[p]) == all_keys]
     partial = [p for p in planners if p not in full]

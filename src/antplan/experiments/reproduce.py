@@ -76,6 +76,11 @@ class Scale:
     """Tasks per sequence of the decision-level quality."""
     candidates: str = "alg1"
     """The A.P. policies' candidate generator (``--candidates`` overrides it)."""
+    ap_weight: float = 1.0
+    """w of the A.P. policies' cost + w V (``--ap-weight`` overrides it; the paper: 1)."""
+    accept: str = "all"
+    """The A.P. policies' acceptance rule (``--accept``; :data:`~antplan.anticipation.
+    planners.ACCEPT_RULES`)."""
 
 
 _LEFT_OUT = {
@@ -85,6 +90,8 @@ _LEFT_OUT = {
     "decision_sequences": 5,
     "decision_length": 10,
     "candidates": "alg1",
+    "ap_weight": 1.0,
+    "accept": "all",
 }
 """Scale fields left out of ``scale.json`` at these values (older run folders stay the same)."""
 
@@ -137,6 +144,20 @@ def scale_for(name: str, domain: str = DEFAULT_DOMAIN) -> Scale:
         raise AntplanError(f"{domain} reproduce_scales.{name}: unknown fields {unknown}")
     own = {k: tuple(v) if isinstance(v, list) else v for k, v in own.items()}
     return replace(SCALES[name], **own)
+
+
+def _check_ap(scale: Scale) -> None:
+    """The scale's A.P. weight and acceptance rule, before any stage starts."""
+    from antplan.anticipation.planners import ACCEPT_RULES, parse_policy
+    from antplan.experiments.execution import ConfigError
+
+    w = scale.ap_weight
+    if isinstance(w, bool) or not isinstance(w, int | float) or not 0 < w < 1e6:
+        raise ConfigError("ap_weight", w, "expected a number above 0 (at most 1e6)")
+    if scale.accept not in ACCEPT_RULES:
+        raise ConfigError("accept", scale.accept, f"expected one of {', '.join(ACCEPT_RULES)}")
+    for p in scale.policies:
+        parse_policy(p)
 
 
 def scale_json(scale: Scale, seed: int) -> dict[str, Any]:
@@ -227,6 +248,8 @@ def _evaluate_stage(
         candidates=scale.candidates,
         task_mix=scale.task_mix,
         prep_method=scale.prep_method,
+        ap_weight=scale.ap_weight,
+        accept=scale.accept,
     )
     summary = run_evaluation(cfg, out / "results", **parallel, progress=progress)
     log.info("evaluate: %s", summary)
@@ -244,14 +267,16 @@ def reproduce(
     state_source: str = "random",
     world: Any = None,
     candidates: str | None = None,
+    ap_weight: float | None = None,
+    accept: str | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) every stage of ``scale`` into ``out``; return the report summary.
 
     ``world`` is the domain's world configuration (None: its default) for the data sets, hence
     the model's training record, and the evaluation; recorded in ``scale.json`` when given.
 
-    ``candidates``: the A.P. policies' generator (None: the scale's; in ``scale.json``
-    unless ``alg1``).
+    ``candidates``, ``ap_weight``, ``accept``: the A.P. policies' generator, weight and
+    acceptance rule (None: the scale's; in ``scale.json`` unless the paper's).
     ``state_source`` is where the labelled states come from (datagen's ``state_source``;
     recorded in ``scale.json`` unless it is the default ``random``).
 
@@ -261,6 +286,9 @@ def reproduce(
     """
     from antplan.experiments.report import write_report
 
+    given = {"candidates": candidates, "ap_weight": ap_weight, "accept": accept}
+    scale = replace(scale, **{k: v for k, v in given.items() if v is not None})
+    _check_ap(scale)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     workers = workers if workers is not None or scheduler else scale.workers
@@ -268,7 +296,6 @@ def reproduce(
     extra = {} if domain == DEFAULT_DOMAIN else {"domain": domain}
     extra.update({} if state_source == "random" else {"state_source": state_source})
     extra.update({} if world is None else {"world": world.to_json()})
-    scale = scale if candidates is None else replace(scale, candidates=candidates)
     write_json_atomic(out / "scale.json", {**scale_json(scale, seed), **extra})
     timings: dict[str, float] = {}
 
