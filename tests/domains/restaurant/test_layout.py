@@ -1,5 +1,6 @@
-"""Restaurant floor plans: geometry, the occupancy grid, access points and move costs, checked
-against a plain-Python occupancy test and Dijkstra written here from the module's definition."""
+"""Restaurant floor plans in both worlds: geometry, the occupancy grid, access points and move
+costs, checked against a plain-Python occupancy test and Dijkstra written here from the
+module's definition; the followup world's areas, door and uninflated paths."""
 
 import heapq
 import itertools
@@ -11,28 +12,57 @@ import pytest
 
 from antplan.core.errors import AntplanError
 from antplan.domains.restaurant import model as m
-from antplan.domains.restaurant.config import RestaurantConfig
-from antplan.domains.restaurant.generate import generate
-from antplan.domains.restaurant.layout import Layout, make_layout, metric_closure, move_costs
+from antplan.domains.restaurant.config import WORLDS, RestaurantConfig
+from antplan.domains.restaurant.generate import floor_plan, generate
+from antplan.domains.restaurant.layout import (
+    ACCESS_REACH,
+    Layout,
+    Room,
+    make_layout,
+    metric_closure,
+    move_costs,
+    quantile,
+)
 
 SEEDS = range(25)
+V1 = RestaurantConfig(world="antplan-v1")
+FOLLOWUP = RestaurantConfig(world="followup")
+CONFIGS = {"antplan-v1": V1, "followup": FOLLOWUP}
 
 
 @pytest.fixture(scope="module")
 def envs():
-    return [generate(seed) for seed in SEEDS]
+    """antplan-v1 environments (the old world's figures are pinned under its name)."""
+    return [generate(seed, V1) for seed in SEEDS]
+
+
+@pytest.fixture(scope="module")
+def followup_envs():
+    return [generate(seed, FOLLOWUP) for seed in SEEDS]
+
+
+@pytest.fixture(scope="module", params=list(CONFIGS))
+def world_envs(request, envs, followup_envs):
+    """The environments of each world in turn."""
+    return envs if request.param == "antplan-v1" else followup_envs
 
 
 def _free(layout, i, j):
-    """Whether cell (i, j) is free, straight from the definition (one cell at a time)."""
-    res, r = layout.resolution, layout.robot_radius
+    """Whether cell (i, j) is free, straight from the definition (one cell at a time):
+    centre at least ``inflation`` inside a room (strictly inside for 0) or in the door's
+    opening, and farther than ``inflation`` from every footprint (outside it for 0)."""
+    res, r = layout.resolution, layout.inflation
     x, y = (i + 0.5) * res, (j + 0.5) * res
-    inside = any(
-        x0 + r <= x + 1e-9 and x <= x1 - r + 1e-9 and y0 + r <= y + 1e-9 and y <= y1 - r + 1e-9
-        for x0, y0, x1, y1 in (room.rect for room in layout.rooms)
-    )
     (dx, dy0), (_, dy1) = layout.door
-    inside = inside or (abs(x - dx) <= r and dy0 + r <= y + 1e-9 and y <= dy1 - r + 1e-9)
+    if r == 0:
+        inside = any(x0 < x < x1 and y0 < y < y1 for x0, y0, x1, y1 in _rects(layout))
+        inside = inside or (abs(x - dx) < 1e-9 and dy0 < y < dy1)
+    else:
+        inside = any(
+            x0 + r <= x + 1e-9 and x <= x1 - r + 1e-9 and y0 + r <= y + 1e-9 and y <= y1 - r + 1e-9
+            for x0, y0, x1, y1 in _rects(layout)
+        )
+        inside = inside or (abs(x - dx) <= r and dy0 + r <= y + 1e-9 and y <= dy1 - r + 1e-9)
     if not inside:
         return False
     for x0, y0, x1, y1 in layout.boxes:
@@ -42,12 +72,30 @@ def _free(layout, i, j):
     return True
 
 
-def _dijkstra(free, source):
-    """Shortest 8-connected path lengths (in cells) from ``source``; a diagonal step needs
-    both cells beside it free."""
+def _rects(layout):
+    return [room.rect for room in layout.rooms]
+
+
+def _through_wall(layout, i, j, a, b):
+    """Whether the step between the centres of cells (i, j) and (a, b) crosses the shared
+    wall's line outside the door (walls lie on cell boundaries in generated plans)."""
+    res = layout.resolution
+    (wall, dy0), (_, dy1) = layout.door
+    px, qx = (i + 0.5) * res, (a + 0.5) * res
+    if not (min(px, qx) < wall < max(px, qx)):
+        return False
+    y = ((j + 0.5) * res + (b + 0.5) * res) / 2  # the wall is halfway between the centres
+    return not (dy0 - 1e-9 <= y <= dy1 + 1e-9)
+
+
+def _dijkstra(layout, free, source):
+    """Shortest 8-connected path lengths (in cells) from ``source``: a diagonal step needs
+    both cells beside it free unless the grid is uninflated (a point may touch a corner);
+    no step crosses the shared wall outside the door."""
     nx, ny = free.shape
     dist = {source: 0.0}
     heap = [(0.0, source)]
+    point = layout.inflation == 0
     while heap:
         d, (i, j) = heapq.heappop(heap)
         if d > dist[(i, j)]:
@@ -56,7 +104,9 @@ def _dijkstra(free, source):
             a, b = i + di, j + dj
             if (di, dj) == (0, 0) or not (0 <= a < nx and 0 <= b < ny) or not free[a, b]:
                 continue
-            if di and dj and not (free[a, j] and free[i, b]):
+            if di and dj and not point and not (free[a, j] and free[i, b]):
+                continue
+            if _through_wall(layout, i, j, a, b):
                 continue
             nd = d + (math.sqrt(2) if di and dj else 1.0)
             if nd < dist.get((a, b), math.inf):
@@ -70,7 +120,7 @@ def _cell(layout, p):
 
 
 def test_rooms_are_side_by_side_with_a_door_on_the_shared_wall(envs):
-    cfg = RestaurantConfig()
+    cfg = V1
     for env in envs:
         kitchen, serving = env.layout.rooms
         assert (kitchen.name, serving.name) == ("kitchen", "servingroom")
@@ -86,7 +136,7 @@ def test_rooms_are_side_by_side_with_a_door_on_the_shared_wall(envs):
 
 
 def test_footprints_stand_near_walls_apart_and_in_their_rooms(envs):
-    cfg = RestaurantConfig()
+    cfg = V1
     for env in envs:
         boxes = env.layout.boxes
         assert len(boxes) == m.N_CONTAINERS
@@ -102,8 +152,62 @@ def test_footprints_stand_near_walls_apart_and_in_their_rooms(envs):
             assert apart >= cfg.clearance - 1e-9
 
 
-def test_occupancy_grid_matches_the_definition():
-    layout = generate(4).layout
+def test_followup_rooms_door_and_footprints(followup_envs):
+    cfg = FOLLOWUP
+    free_standing = 0
+    for env in followup_envs:
+        (k, s), ((dx, dy0), (_, dy1)) = (r.rect for r in env.layout.rooms), env.layout.door
+        assert k[:2] == (0.0, 0.0) and s[0] == k[2] == dx and k[1] <= s[1] and s[3] <= k[3]
+        assert dy1 - dy0 == pytest.approx(2.0)  # the follow-up's 2 m door,
+        assert (dy0 + dy1) / 2 == pytest.approx((s[1] + s[3]) / 2, abs=0.051)  # centred
+        assert s[3] - s[1] >= 2.0 + 2 * cfg.door_margin() - 1e-9
+        door = (dx, dy0, dx, dy1)
+        boxes = env.layout.boxes
+        for c, box in enumerate(boxes):
+            room = s if c in m.TABLES else k
+            gaps = (box[0] - room[0], room[2] - box[2], box[1] - room[1], room[3] - box[3])
+            assert min(gaps) >= cfg.wall_gap - 1e-9
+            free_standing += min(gaps) > cfg.wall_gap + 1e-9
+            gap_x = max(0.0, door[0] - box[2], box[0] - door[2])
+            gap_y = max(0.0, door[1] - box[3], box[1] - door[3])
+            assert math.hypot(gap_x, gap_y) >= cfg.door_clearance - 1e-9  # the door buffer
+        for a, b in itertools.combinations(boxes, 2):
+            assert max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3]) >= cfg.clearance - 1e-9
+    assert free_standing < 0.1 * len(followup_envs) * m.N_CONTAINERS  # a fallback, not the rule
+
+
+def test_followup_areas_follow_the_stated_quantiles():
+    """Over 200 seeds the rooms' areas fall where the knots put them: the medians near the
+    knots' medians, the deciles within a few square metres, nothing outside the range (the
+    rooms' sides are snapped to 0.1 m, so areas move by up to about half a square metre)."""
+    cfg = FOLLOWUP
+    areas = {"kitchen": [], "serving": []}
+    for seed in range(200):
+        rooms = floor_plan(seed, cfg)[0].rooms
+        for name, room in zip(areas, rooms, strict=True):
+            x0, y0, x1, y1 = room.rect
+            areas[name].append((x1 - x0) * (y1 - y0))
+    for name, knots in (("kitchen", cfg.kitchen_area), ("serving", cfg.serving_area)):
+        a = np.array(areas[name])
+        assert knots[0] - 1.0 <= a.min() and a.max() <= knots[-1] + 1.0, name
+        assert abs(np.median(a) - quantile(knots, 0.5)) < 2.5, name
+        for q in (0.1, 0.25, 0.75, 0.9):
+            assert abs(np.quantile(a, q) - quantile(knots, q)) < 4.0, (name, q)
+    rank = np.corrcoef(
+        np.argsort(np.argsort(areas["kitchen"])), np.argsort(np.argsort(areas["serving"]))
+    )
+    assert 0.1 < rank[0, 1] < 0.5  # the copula's correlation (0.3 stated) shows
+
+
+def test_the_default_world_is_the_followup():
+    assert RestaurantConfig() == FOLLOWUP and generate(3).config == FOLLOWUP
+    assert set(WORLDS) == {"followup", "antplan-v1"}
+    assert generate(3).layout.inflation == 0.0 and generate(3, V1).layout.inflation == 0.2
+
+
+@pytest.mark.parametrize(("world", "seed"), [("antplan-v1", 4), ("followup", 4), ("followup", 9)])
+def test_occupancy_grid_matches_the_definition(world, seed):
+    layout = generate(seed, CONFIGS[world]).layout
     grid = layout.grid
     nx, ny = grid.shape
     want = np.array([[not _free(layout, i, j) for j in range(ny)] for i in range(nx)])
@@ -111,15 +215,17 @@ def test_occupancy_grid_matches_the_definition():
     assert (~grid).sum() > 0.5 * grid.size  # mostly free floor
 
 
-def test_access_points_are_free_reachable_and_next_to_their_footprint(envs):
-    for env in envs:
+def test_access_points_are_free_reachable_and_next_to_their_footprint(world_envs):
+    widened = 0
+    for env in world_envs:
         layout = env.layout
         free = ~layout.grid
+        stand = ~layout.occupied(layout.robot_radius)
         assert len(layout.access) == m.N_PLACES == len(set(layout.access))
-        reach = _dijkstra(free, _cell(layout, layout.access[m.START]))
+        reach = _dijkstra(layout, free, _cell(layout, layout.access[m.START]))
         for p, point in enumerate(layout.access):
             cell = _cell(layout, point)
-            assert free[cell] and cell in reach, m.PLACES[p]
+            assert free[cell] and stand[cell] and cell in reach, m.PLACES[p]
             assert env.room_of(p) == (1 if p in m.TABLES else 0)
             room = layout.rooms[env.room_of(p)].rect
             assert room[0] < point[0] < room[2] and room[1] < point[1] < room[3]
@@ -128,19 +234,23 @@ def test_access_points_are_free_reachable_and_next_to_their_footprint(envs):
                 d = math.hypot(
                     max(x0 - point[0], 0, point[0] - x1), max(y0 - point[1], 0, point[1] - y1)
                 )
-                assert layout.robot_radius <= d < layout.robot_radius + 1.5 * layout.resolution
+                near = layout.robot_radius + 1.5 * layout.resolution
+                assert layout.robot_radius <= d < (near if layout.inflation else ACCESS_REACH)
+                widened += d >= near
+    assert widened <= 0.01 * len(world_envs) * m.N_CONTAINERS  # the followup's rare far ones
 
 
+@pytest.mark.parametrize("world", list(CONFIGS))
 @pytest.mark.parametrize("seed", [0, 7, 13])
-def test_move_costs_equal_an_independent_dijkstra(seed):
-    env = generate(seed)
+def test_move_costs_equal_an_independent_dijkstra(world, seed):
+    env = generate(seed, CONFIGS[world])
     layout = env.layout
     free = ~layout.grid
     cells = [_cell(layout, p) for p in layout.access]
     n = m.N_PLACES
     raw = [[0] * n for _ in range(n)]
     for a in range(n):
-        dist = _dijkstra(free, cells[a])
+        dist = _dijkstra(layout, free, cells[a])
         for b in range(n):
             if a != b:
                 raw[a][b] = max(1, round(dist[cells[b]] * env.config.cost_scale))
@@ -156,19 +266,64 @@ def test_move_costs_equal_an_independent_dijkstra(seed):
     assert env.move_cost.tolist() == raw
 
 
-def test_paths_walk_free_cells_between_the_access_points():
-    layout = generate(2).layout
+@pytest.mark.parametrize("world", list(CONFIGS))
+def test_paths_walk_free_cells_between_the_access_points(world):
+    layout = generate(2, CONFIGS[world]).layout
     free = ~layout.grid
+    (wall, dy0), (_, dy1) = layout.door
     for a, b in [(0, 12), (m.START, 10), (5, 3)]:
         path = layout.path(a, b)
         assert path[0] == layout.access[a] and path[-1] == layout.access[b]
+        crossings = 0
         for p, q in itertools.pairwise(path):
             assert free[_cell(layout, p)] and free[_cell(layout, q)]
             assert max(abs(p[0] - q[0]), abs(p[1] - q[1])) == pytest.approx(layout.resolution)
+            if min(p[0], q[0]) < wall < max(p[0], q[0]):  # through the door only
+                crossings += 1
+                assert dy0 - 1e-9 <= (p[1] + q[1]) / 2 <= dy1 + 1e-9
+        assert crossings == (1 if (a in m.TABLES) != (b in m.TABLES) else 0)
 
 
-def test_move_costs_are_metric_on_many_seeds(envs):
-    for env in envs:
+def _one_box(inflation: float) -> Layout:
+    """Two rooms, one footprint (2.0-3.0 x 1.0-2.0) between two access points at its
+    mid-height: the path must go round it."""
+    rooms = (Room("kitchen", (0.0, 0.0, 5.0, 4.0)), Room("servingroom", (5.0, 0.0, 7.0, 4.0)))
+    door = ((5.0, 1.0), (5.0, 3.0))
+    access = ((1.55, 1.55), (3.45, 1.55))
+    return Layout(rooms, door, ((2.0, 1.0, 3.0, 2.0),), access, 0.1, 0.2, inflation)
+
+
+def test_an_uninflated_path_hugs_the_footprint():
+    """Cells (15, 15) to (34, 15) round cells 20-29 x 10-19: five diagonals to (20, 20), the
+    first touching the footprint's corner, nine steps along its edge, five diagonals down:
+    10 sqrt 2 + 9 cells. Inflated by the robot's radius (the antplan-v1 grid) the path keeps
+    0.2 m off the footprint and cannot touch corners, so it is longer."""
+    exact = _one_box(0.0)
+    assert exact.lengths()[0, 1] == pytest.approx(10 * math.sqrt(2) + 9)
+    assert exact.path(0, 1)[5] == (2.05, 2.05)  # the cell diagonal to the corner cell
+    inflated = _one_box(0.2)  # cells nearer than 0.2 m occupied: it climbs to row 22 and back
+    assert inflated.lengths()[0, 1] >= 14 * math.sqrt(2) + 5 - 1e-9
+    free = ~inflated.grid
+    dist = _dijkstra(inflated, free, (15, 15))
+    assert inflated.lengths()[0, 1] == pytest.approx(dist[(34, 15)])
+
+
+def test_the_uninflated_grid_keeps_the_wall_between_the_rooms():
+    """Both columns beside the shared wall are free floor in the uninflated grid, so the wall is
+    a rule on steps: from cell (49, 3) to the cell across the wall, (50, 3), the path climbs to
+    the door (its jamb at y = 1.0 may be touched, as a footprint's corner): 7 steps up to row
+    10, a diagonal through (5.0, 1.0), 6 steps down: 13 + sqrt 2 cells."""
+    base = _one_box(0.0)
+    assert not base.grid[49, 3] and not base.grid[50, 3]
+    layout = Layout(base.rooms, base.door, base.boxes, ((4.95, 0.35), (5.05, 0.35)), 0.1, 0.2, 0.0)
+    assert layout.lengths()[0, 1] == pytest.approx(13 + math.sqrt(2))
+    assert _dijkstra(layout, ~layout.grid, (49, 3))[(50, 3)] == pytest.approx(13 + math.sqrt(2))
+    path = layout.path(0, 1)
+    assert max(y for _, y in path) == pytest.approx(1.05)
+
+
+def test_move_costs_are_metric_on_many_seeds(world_envs):
+    for env in world_envs:
         c = env.move_cost
         assert c.dtype == np.int64 and c.shape == (m.N_PLACES, m.N_PLACES)
         assert (c == c.T).all() and not c.diagonal().any()
@@ -179,9 +334,10 @@ def test_move_costs_are_metric_on_many_seeds(envs):
         assert c[0, 10] >= cross / env.layout.resolution - 1
 
 
-def test_cost_scale_multiplies_the_raw_lengths():
-    base = generate(1)
-    scaled = generate(1, RestaurantConfig(cost_scale=3.0))
+@pytest.mark.parametrize("world", list(CONFIGS))
+def test_cost_scale_multiplies_the_raw_lengths(world):
+    base = generate(1, CONFIGS[world])
+    scaled = generate(1, RestaurantConfig(world=world, cost_scale=3.0))
     lengths = base.layout.lengths()
     raw = np.maximum(np.rint(lengths * 3.0), 1).astype(np.int64)
     np.fill_diagonal(raw, 0)
@@ -189,8 +345,9 @@ def test_cost_scale_multiplies_the_raw_lengths():
     assert (scaled.move_cost >= 2 * base.move_cost).all()
 
 
-def test_layouts_are_deterministic_and_seeded():
-    cfg = RestaurantConfig()
+@pytest.mark.parametrize("world", list(CONFIGS))
+def test_layouts_are_deterministic_and_seeded(world):
+    cfg = CONFIGS[world]
 
     def draw(seed):
         return make_layout(cfg, np.random.default_rng(seed)).to_json()
@@ -199,12 +356,23 @@ def test_layouts_are_deterministic_and_seeded():
     assert draw(5) != draw(6)
 
 
-def test_layout_json_round_trips_and_paths_survive():
-    layout = generate(8).layout
+@pytest.mark.parametrize("world", list(CONFIGS))
+def test_layout_json_round_trips_and_paths_survive(world):
+    layout = generate(8, CONFIGS[world]).layout
     back = Layout.from_json(json.loads(json.dumps(layout.to_json())))
     assert back == layout and back.to_json() == layout.to_json()
     assert back.path(0, 11) == layout.path(0, 11)
-    assert np.array_equal(move_costs(back, 1.0), generate(8).move_cost)
+    assert np.array_equal(move_costs(back, 1.0), generate(8, CONFIGS[world]).move_cost)
+
+
+def test_a_layout_written_before_inflation_existed_inflates_by_the_radius():
+    layout = generate(8, V1).layout
+    data = layout.to_json()
+    assert data.pop("inflation") == 0.2
+    assert Layout.from_json(data) == layout
+    data = generate(8).layout.to_json()
+    data.pop("inflation")  # the same plan read the old way is the inflated grid
+    assert Layout.from_json(data).inflation == data["robot_radius"]
 
 
 @pytest.mark.parametrize(
@@ -220,6 +388,8 @@ def test_layout_json_round_trips_and_paths_survive():
         (lambda d: d["access"].__setitem__("start", [1, "x"]), "layout.access.start"),
         (lambda d: d.__setitem__("resolution", 7), "layout.resolution"),
         (lambda d: d.__setitem__("robot_radius", True), "layout.robot_radius"),
+        (lambda d: d.__setitem__("inflation", 0.3), "layout.inflation"),
+        (lambda d: d.__setitem__("inflation", "none"), "layout.inflation"),
     ],
 )
 def test_malformed_layouts_name_the_field(edit, field):
@@ -232,7 +402,13 @@ def test_malformed_layouts_name_the_field(edit, field):
 
 def test_a_plan_too_small_for_its_containers_fails_after_bounded_attempts():
     cfg = RestaurantConfig(
-        kitchen_width=(2.0, 2.0), kitchen_height=(2.5, 2.5), serving_height=(2.5, 2.5)
+        world="antplan-v1",
+        kitchen_width=(2.0, 2.0),
+        kitchen_height=(2.5, 2.5),
+        serving_height=(2.5, 2.5),
     )
     with pytest.raises(AntplanError, match="no valid restaurant floor plan in 50 attempts"):
         make_layout(cfg, np.random.default_rng(0))
+    small = RestaurantConfig(kitchen_area=(6.0, 6.0), serving_area=(6.0, 6.0))
+    with pytest.raises(AntplanError, match="no valid restaurant floor plan in 50 attempts"):
+        make_layout(small, np.random.default_rng(0))

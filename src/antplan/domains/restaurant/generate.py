@@ -7,7 +7,7 @@ import numpy as np
 from antplan.core.errors import AntplanError
 from antplan.core.io import MAX_SEED
 from antplan.domains.restaurant.config import RestaurantConfig
-from antplan.domains.restaurant.layout import make_layout, move_costs
+from antplan.domains.restaurant.layout import Layout, draw_layout, move_costs
 from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import task_distribution
 from antplan.domains.restaurant.world import Env
@@ -29,13 +29,18 @@ def generate(seed: int, config: RestaurantConfig | None = None) -> Env:
         raise AntplanError(f"seed: expected at most 2^63 - 1, got {seed}")
     seed = int(seed)
     config = config or RestaurantConfig()
-    rng = np.random.default_rng(np.random.SeedSequence([seed, _LAYOUT_TAG]))
-    try:
-        layout = make_layout(config, rng)
-    except AntplanError as exc:
-        raise AntplanError(f"seed {seed}: {exc}") from None
+    layout, _ = floor_plan(seed, config)
     env = Env(seed, config, layout, move_costs(layout, config.cost_scale), State(()))
     start = np.random.default_rng(np.random.SeedSequence([seed, _INITIAL_TAG]))
     env.initial_state = env.random_state(start)
     env.tasks = task_distribution()
     return env
+
+
+def floor_plan(seed: int, config: RestaurantConfig) -> tuple[Layout, int]:
+    """The floor plan of ``seed`` (as :func:`generate` draws it) and the attempts it took."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), _LAYOUT_TAG]))
+    try:
+        return draw_layout(config, rng)
+    except AntplanError as exc:
+        raise AntplanError(f"seed {seed}: {exc}") from None
