@@ -196,7 +196,7 @@ def test_followup_areas_follow_the_stated_quantiles():
     rank = np.corrcoef(
         np.argsort(np.argsort(areas["kitchen"])), np.argsort(np.argsort(areas["serving"]))
     )
-    assert 0.1 < rank[0, 1] < 0.5  # the copula's correlation (0.3 stated) shows
+    assert 0.1 < rank[0, 1] < 0.5  # the copula's correlation (0.26 stated) shows
 
 
 def test_the_default_world_is_the_followup():

@@ -70,12 +70,13 @@ _COMMON: dict[str, Any] = {
 WORLDS: dict[str, dict[str, Any]] = {
     # Deciles of the room areas of the follow-up's 1,940 stored layouts
     # (environments/layouts/restaurant_samples.json), each weighted by how often the
-    # follow-up's own generate_restaurant (environments/sampling.py) accepts it (its first
-    # attempt, 5 runs per layout); docs/restaurant.md gives the command and both tables.
+    # follow-up's own generate_restaurant (environments/sampling.py) accepts it on a first
+    # attempt (5 runs per layout); the copula's correlation 2 sin(pi rho_s / 6) of their
+    # weighted Spearman rho_s = 0.252. docs/restaurant.md gives the command and the tables.
     "followup": {
-        "kitchen_area": (19.1, 26.7, 28.9, 31.8, 34.4, 36.4, 39.0, 42.0, 46.3, 52.3, 72.3),
-        "serving_area": (6.4, 13.3, 16.0, 18.7, 21.2, 24.0, 26.9, 29.2, 33.4, 38.5, 72.1),
-        "area_correlation": 0.3,
+        "kitchen_area": (16.5, 25.3, 27.3, 29.5, 32.1, 34.7, 37.3, 40.5, 44.3, 51.3, 72.3),
+        "serving_area": (5.6, 12.5, 14.4, 17.5, 20.0, 22.8, 25.8, 28.5, 32.7, 38.1, 72.1),
+        "area_correlation": 0.26,
         "kitchen_aspect": (1.0, 2.0),
         "serving_aspect": (1.0, 3.0),
         "door_width": (2.0, 2.0),
