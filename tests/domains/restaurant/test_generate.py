@@ -151,6 +151,8 @@ def test_configs_name_their_world():
         ({"kitchen_aspect": [1, "2"]}, "'kitchen_aspect': expected 2 to 101 numbers"),
         ({"area_correlation": 1.5}, "config field 'area_correlation': expected a value in"),
         ({"path_inflation": 0.3}, "'path_inflation': expected at most robot_radius"),
+        ({"free_standing": 1.5}, "config field 'free_standing': expected a value in .0, 1."),
+        ({"world": "antplan-v1", "free_standing": 0.5}, "unknown field 'free_standing'"),
         ({"kitchen_area": [2000, 2500], "resolution": 0.02}, "grid cells"),
     ],
 )

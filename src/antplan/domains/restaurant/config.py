@@ -45,6 +45,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "serving_aspect": (0.1, 10.0),
     "door_width": (0.4, 10.0),
     "door_clearance": (0.0, 5.0),
+    "free_standing": (0.0, 1.0),
     "container_size": (0.1, 5.0),
     "wall_gap": (0.0, 2.0),
     "clearance": (0.0, 5.0),
@@ -81,6 +82,7 @@ WORLDS: dict[str, dict[str, Any]] = {
         "serving_aspect": (1.0, 3.0),
         "door_width": (2.0, 2.0),
         "door_clearance": 1.2,
+        "free_standing": 0.38,
         "wall_gap": 0.2,
         "clearance": 0.2,
         "path_inflation": 0.0,
@@ -136,6 +138,9 @@ class RestaurantConfig:
     door_clearance: float | None = None
     """(followup) Least distance from a footprint to the door's segment (the follow-up's
     1 m door buffer plus its 0.2 m container buffer)."""
+    free_standing: float | None = None
+    """(followup) Probability that a footprint stands free in its room rather than against a
+    wall (the follow-up's maps: 979 of 2,600 footprints more than 0.25 m from every wall)."""
     container_size: tuple[float, float] | None = None
     """Range of each side of a container's rectangular footprint."""
     wall_gap: float | None = None

@@ -408,14 +408,16 @@ def _furnish(cfg, rng, rooms, door, door_ok) -> Layout:
 
 
 def _footprint(cfg, rng, room: Rect, taken: list[Rect], door_ok) -> Rect:
-    """A footprint against a random wall of ``room``, clear of ``taken`` and the door; in the
-    followup world, if no wall takes it, one standing free in the room (as the follow-up's
-    containers may)."""
+    """A footprint against a random wall of ``room``, clear of ``taken`` and the door. In the
+    followup world it stands free in the room instead with probability ``free_standing``,
+    and either kind falls back on the other when it does not fit."""
     res, gap = cfg.resolution, cfg.wall_gap
     x0, y0, x1, y1 = room
-    free_standing = cfg.world != "antplan-v1"
-    for k in range(2 * FOOTPRINT_TRIES if free_standing else FOOTPRINT_TRIES):
-        wall = int(rng.integers(4)) if k < FOOTPRINT_TRIES else 4  # 4: standing free
+    followup = cfg.world != "antplan-v1"
+    free_first = followup and bool(rng.random() < cfg.free_standing)
+    for k in range(2 * FOOTPRINT_TRIES if followup else FOOTPRINT_TRIES):
+        standing = followup and (k < FOOTPRINT_TRIES) == free_first
+        wall = 4 if standing else int(rng.integers(4))  # 4: standing free
         w = max(res, _uniform(rng, cfg.container_size, res))
         h = max(res, _uniform(rng, cfg.container_size, res))
         if w + 2 * gap > x1 - x0 or h + 2 * gap > y1 - y0:
