@@ -102,14 +102,12 @@ def test_candidates_beyond_the_node_limit_are_left_out(policy):
 
 
 @requires_native
-@pytest.mark.parametrize(
-    ("weight", "world", "share"),
-    [(1.0, "followup", 0.5), (5.0, "antplan-v1", 0.9), (5.0, "followup", 1.0)],
-)
-def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight, world, share):
-    """``share`` bounds the candidates planned: under 0.9 at weight 5 on the antplan-v1 map;
-    on the followup map (smaller move costs) weight 5 plans 841 of 874, so there the check is
-    only that the bound prunes some."""
+@pytest.mark.parametrize("weight", [1.0, 5.0])
+def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight):
+    """On an antplan-v1 map, where its shares were measured. (On the followup world's map
+    20001 the myopic ``clear countertop`` of the crowded state piles 9 objects on the
+    dishwasher, and the exact ``clear dishwasher`` from such a pile takes the native planner
+    tens of seconds on either world's map: minutes for this test; issue 24, item 1.)"""
     native = get_planner("native", domain="restaurant")
     rng = np.random.default_rng(5)
     counted = Counting(native)
@@ -118,14 +116,14 @@ def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight, world
     slow = Anticipatory(exact_estimator(Plain(native)), Plain(native), exact_ends=True,
                         weight=weight, max_candidates=300)  # fmt: skip
     total = 0
-    env = DOMAIN.generate(20001, DOMAIN.config_from_json({"world": world}))
+    env = DOMAIN.generate(20001, DOMAIN.config_from_json({"world": "antplan-v1"}))
     for state, task in _decisions(env, rng, 10):
         a, b = fast(env, state, task), slow(env, state, task)
         assert (a.cost, a.actions, a.end_state, a.stats) == (b.cost, b.actions, b.end_state,
                                                              b.stats)  # fmt: skip
         total += a.stats["candidates"] - 1
     # weight 5 multiplies the V_AP bound's slack by 5: fewer are pruned
-    assert total > 500 and counted.planned < total * share
+    assert total > 500 and counted.planned < total * (0.5 if weight == 1 else 0.9)
 
 
 @requires_native
