@@ -60,7 +60,7 @@ def world(config: RestaurantConfig, seeds: range) -> dict:
     """Figures of ``config``'s world over ``seeds``."""
     attempts = [floor_plan(seed, config)[1] for seed in seeds]
     kitchen, serving, long_side, short_side, costs = [], [], [], [], []
-    seconds, standing, lowered = 0.0, 0, 0
+    seconds, standing, far, lowered = 0.0, 0, 0, 0
     for seed in seeds:
         t0 = time.perf_counter()
         env = generate(seed, config)
@@ -74,15 +74,19 @@ def world(config: RestaurantConfig, seeds: range) -> dict:
         costs.append(env.move_cost)
         raw = np.maximum(np.rint(env.layout.lengths() * config.cost_scale), 1)
         lowered += int((env.move_cost[OFF] < raw[OFF]).sum())
+        near = env.layout.robot_radius + 1.5 * env.layout.resolution
         for c, (x0, y0, x1, y1) in enumerate(env.layout.boxes):
             r = env.layout.rooms[1 if c in m.TABLES else 0].rect
             standing += min(x0 - r[0], r[2] - x1, y0 - r[1], r[3] - y1) > config.wall_gap + 1e-9
+            ax, ay = env.layout.access[c]
+            far += np.hypot(max(x0 - ax, 0, ax - x1), max(y0 - ay, 0, ay - y1)) >= near - 1e-9
     return {
         "generate_ms": round(1000 * seconds / len(seeds), 1),
         "attempts_mean": round(float(np.mean(attempts)), 3),
         "attempts_max": int(max(attempts)),
         "first_attempt": int(sum(a == 1 for a in attempts)),
         "free_standing": f"{standing} of {len(seeds) * m.N_CONTAINERS} footprints",
+        "access_widened": int(far),
         "rooms_redrawn": int(sum(a > FURNISH_TRIES for a in attempts))
         if config.world != "antplan-v1"
         else None,
@@ -105,6 +109,7 @@ def followup_maps(path: str) -> dict:
         "maps": len(maps),
         # its footprints against a wall stand 0.2-0.25 m from it (sampling.py)
         "free_standing": f"{sum(g > 0.25 + 1e-9 for g in gaps)} of {len(gaps)} footprints",
+        "maps_with_a_zero_move": int(sum((c[OFF] == 0).any() for c in costs)),
         "kitchen_m2": spread([d["areas"]["kitchen"] for d in maps]),
         "serving_m2": spread([d["areas"]["servingroom"] for d in maps]),
         "plan_long_m": spread([max(d["sides"]) for d in maps], 2),

@@ -147,8 +147,19 @@ def layouts_mode(sampling, runs: int) -> dict:
     rate = [accepted(sampling, plan, runs) for plan in plans]
     kitchen = [area(xz(p[0])) for p in plans]
     serving = [area(xz(p[1])) for p in plans]
+
+    def rectangles(room: int) -> int:  # rooms whose area is their bounding box's
+        boxes = [np.ptp(np.array(xz(p[room])), axis=0) for p in plans]
+        return int(
+            sum(
+                abs(area(xz(p[room])) - b[0] * b[1]) < 1e-6
+                for p, b in zip(plans, boxes, strict=True)
+            )
+        )
+
     return {
         "layouts": len(plans), "runs": runs, "accepted_mean": round(float(np.mean(rate)), 3),
+        "rectangular_kitchens": rectangles(0), "rectangular_serving_rooms": rectangles(1),
         "never_accepted": int(sum(r == 0 for r in rate)),
         "kitchen_raw": deciles(kitchen), "serving_raw": deciles(serving),
         "kitchen_accepted": deciles(kitchen, rate), "serving_accepted": deciles(serving, rate),
