@@ -23,8 +23,9 @@ def noisy_estimator(env, states):
     return exact + np.array(noise, dtype=np.float64)
 
 
-def _slow(estimator, envs, sequences, length, planner):
-    """The figures with one ``solve`` per plan and V_AP summed task by task."""
+def _slow(estimator, envs, sequences, length, planner, weight=1.0):
+    """The figures with one ``solve`` per plan and V_AP summed task by task; totals cost +
+    ``weight`` x V."""
     rows, n = [], 0
     for env in envs:
         for k in range(sequences):
@@ -51,8 +52,8 @@ def _slow(estimator, envs, sequences, length, planner):
                 state = end
     regret, base, agree, rho = [], [], [], []
     for c, v, e in rows:
-        t = [ci + vi for ci, vi in zip(c, v, strict=True)]
-        score = [ci + ei for ci, ei in zip(c, e, strict=True)]
+        t = [ci + weight * vi for ci, vi in zip(c, v, strict=True)]
+        score = [ci + weight * ei for ci, ei in zip(c, e, strict=True)]
         pick = min(range(len(c)), key=lambda j: (score[j], j))
         pick = pick if score[pick] < score[0] else 0
         regret.append(t[pick] - min(t))
@@ -86,6 +87,18 @@ def test_figures_equal_a_slow_recomputation(envs):
         assert fast[key] == pytest.approx(slow[key], rel=1e-9, abs=1e-9), key
     assert fast["regret_ratio"] == pytest.approx(slow["regret"] / slow["myopic_regret"])
     assert 0 < fast["top1"] < 1 and fast["regret"] > 0  # the noise makes some choices wrong
+
+
+def test_weighted_figures_equal_a_slow_recomputation(envs):
+    planner = get_planner()
+    fast = dq.decision_quality(noisy_estimator, envs, 2, 4, planner, weight=5.0)
+    slow = _slow(noisy_estimator, envs, 2, 4, planner, weight=5.0)
+    unweighted = dq.decision_quality(noisy_estimator, envs, 2, 4, planner)
+    assert fast["weight"] == 5.0 and fast["candidates"] == "alg1" and "weight" not in unweighted
+    assert fast["top1"] == slow["top1"]
+    for key in ("regret", "myopic_regret", "spearman_within_decision"):
+        assert fast[key] == pytest.approx(slow[key], rel=1e-9, abs=1e-9), key
+    assert fast["myopic_regret"] != pytest.approx(unweighted["myopic_regret"])
 
 
 def test_the_exact_v_ap_is_always_right(envs):

@@ -42,6 +42,18 @@ def _mae(model, graphs, scale):
     return float(np.abs(predict(model, graphs, scale) - graphs.y.numpy()).mean())
 
 
+def test_a_negative_decision_weight_is_refused():
+    with pytest.raises(AntplanError, match="decision_weight must be a number >= 0, got -1"):
+        TrainConfig(train="x", output="m.pt", decision_weight=-1.0)
+
+
+def test_an_unknown_decision_generator_is_refused_before_training(tiny_data, tmp_path):
+    config = _config(tiny_data, tmp_path, decision_envs=1, decision_candidates="followup:1")
+    with pytest.raises(AntplanError, match="candidate generator 'followup:1': expected one of"):
+        train(config, log=_quiet)
+    assert not (tmp_path / "m.pt").exists()
+
+
 def test_robot_node_graphs_are_the_ones_validated(tiny_data, tmp_path):
     """With ``robot_node`` the reported validation MAE is that of the saved model on graphs
     with a robot node (on graphs without one it differs, if only in the fourth digit)."""

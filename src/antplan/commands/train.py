@@ -81,6 +81,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "exactly at every candidate) (default: 16)",
     )
     p.add_argument(
+        "--decision-candidates",
+        default="alg1",
+        metavar="GEN",
+        help="candidate generator of the decision-level quality, the A.P. policies' own (e.g. "
+        "the restaurant's followup:1) (default: alg1)",
+    )
+    p.add_argument(
+        "--decision-weight",
+        type=float,
+        default=1.0,
+        metavar="W",
+        help="the decision-level quality ranks candidates by plan cost + W x V, the A.P. "
+        "policies' --ap-weight (default: 1)",
+    )
+    p.add_argument(
         "--cache-dir", default=None, metavar="DIR", help="graph cache folder (default: DATA/cache)"
     )
     p.set_defaults(func=run)
@@ -139,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
         widths=_widths(args.widths),
         edge_features=args.edge_features,
         decision_envs=args.decision_envs,
+        decision_candidates=args.decision_candidates,
+        decision_weight=args.decision_weight,
         engine=args.engine,
     )
     from tqdm import tqdm
@@ -175,6 +192,7 @@ def _check_args(args: argparse.Namespace) -> None:
     bounded(args.seed, "--seed", 0, MAX_SEED)
     bounded(args.threads, "--threads", 1, 1024)
     bounded(args.decision_envs, "--decision-envs", 0, 100_000)
+    bounded(args.decision_weight, "--decision-weight", 0.0, 1e6)
     _widths(args.widths)
     if args.edge_features and args.arch != "transformer":
         raise AntplanError(

@@ -212,6 +212,8 @@ def _train_stage(scale: Scale, out: Path, seed: int) -> Path:
             decision_envs=scale.decision_envs,
             decision_sequences=scale.decision_sequences,
             decision_length=scale.decision_length,
+            decision_candidates=scale.candidates,
+            decision_weight=scale.ap_weight,
         )
         train(config, log=logging.getLogger("antplan.learning.train").info)
     else:

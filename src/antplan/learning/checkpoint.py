@@ -201,6 +201,8 @@ TRAIN_DEFAULTS = {
     "widths": None,
     "edge_features": False,
     "engine": "pyg",
+    "decision_candidates": "alg1",
+    "decision_weight": 1.0,
 }
 """TrainConfig fields added later, with the values an older checkpoint was trained with; the
 training record holds them only when they differ (the paper's checkpoint keeps its bytes)."""

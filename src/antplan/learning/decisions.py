@@ -32,6 +32,7 @@ from scipy.stats import spearmanr
 
 from antplan.anticipation.cost import anticipatory_cost, draw_tasks
 from antplan.anticipation.planners import Anticipatory, ValueEstimator, exact_goal_costs
+from antplan.core.candidates import ALG1
 from antplan.core.domain import Env
 from antplan.core.types import Planner
 
@@ -61,10 +62,12 @@ def decision_scores(
     sequences: int,
     length: int,
     planner: Planner | None = None,
+    generator: str = ALG1,
 ) -> tuple[list[DecisionScores], int]:
     """(every decision with more than one candidate, number of decisions in all) along
-    ``sequences`` myopic sequences of ``length`` tasks on each env."""
-    probe = Anticipatory(estimator, planner)
+    ``sequences`` myopic sequences of ``length`` tasks on each env, with the candidates of
+    ``generator`` (``alg1``: Alg. 1)."""
+    probe = Anticipatory(estimator, planner, generator=generator)
     out, total = [], 0
     for env in envs:
         for k in range(sequences):
@@ -99,19 +102,22 @@ def _mean(xs: list) -> float | None:
     return float(np.mean(xs)) if xs else None
 
 
-def summarise_decisions(scores: Sequence[DecisionScores], decisions: int) -> dict:
-    """The figures of the module doc from :func:`decision_scores`' output (strict JSON)."""
+def summarise_decisions(
+    scores: Sequence[DecisionScores], decisions: int, weight: float = 1.0
+) -> dict:
+    """The figures of the module doc from :func:`decision_scores`' output (strict JSON), the
+    totals being plan cost + ``weight`` x V (A.P.'s choice at that weight)."""
     regret, myopic_regret, agree, rho_total, rho_v = [], [], [], [], []
     myopic_agree: list[bool] = []
     for d in scores:
-        exact_total = d.costs + d.exact
-        chosen = choose(d.costs + d.estimate)
+        exact_total = d.costs + weight * d.exact
+        chosen = choose(d.costs + weight * d.estimate)
         best = float(exact_total[choose(exact_total)])
         regret.append(float(exact_total[chosen]) - best)
         myopic_regret.append(float(exact_total[0]) - best)
         agree.append(regret[-1] == 0.0)
         myopic_agree.append(myopic_regret[-1] == 0.0)
-        rho_total.append(_rho(d.costs + d.estimate, exact_total))
+        rho_total.append(_rho(d.costs + weight * d.estimate, exact_total))
         rho_v.append(_rho(d.estimate, d.exact))
     mean_regret, mean_myopic = _mean(regret), _mean(myopic_regret)
     ratio = None
@@ -138,14 +144,19 @@ def decision_quality(
     sequences: int = 5,
     length: int = 10,
     planner: Planner | None = None,
+    generator: str = ALG1,
+    weight: float = 1.0,
 ) -> dict:
     """Decision-level quality of ``estimator`` on ``envs`` (see the module doc), with the
-    sizes it was measured on."""
-    scores, decisions = decision_scores(estimator, envs, sequences, length, planner)
-    report = summarise_decisions(scores, decisions)
+    sizes it was measured on; A.P.'s candidates from ``generator``, its totals cost +
+    ``weight`` x V (the report names both unless they are Alg. 1's and 1)."""
+    scores, decisions = decision_scores(estimator, envs, sequences, length, planner, generator)
+    report = summarise_decisions(scores, decisions, weight)
     report.update(
         {"environments": len(envs), "sequences_per_env": sequences, "tasks_per_sequence": length}
     )
+    if generator != ALG1 or weight != 1.0:
+        report.update({"candidates": generator, "weight": weight})
     report["notes"] = (
         "held-out envs, myopic task sequences; decisions with |G_tau| > 1 only; top1 = share "
         "where the estimator's choice has the exact optimal total (plan cost + exact V_AP at "

@@ -41,8 +41,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from antplan.core.candidates import parse_generator
 from antplan.core.errors import AntplanError
 from antplan.core.io import atomic_path, write_json_atomic, write_text_atomic
+from antplan.domains import get_domain
 from antplan.learning.checkpoint import TRAIN_DEFAULTS, save_checkpoint
 from antplan.learning.dataset import GraphSet, load_graphs
 from antplan.learning.engine import ENGINES, Progress, engine_for, predict
@@ -88,6 +90,11 @@ class TrainConfig:
     """Myopic task sequences per environment for the decision-level quality."""
     decision_length: int = 10
     """Tasks per sequence for the decision-level quality."""
+    decision_candidates: str = "alg1"
+    """Candidate generator of the decision-level quality (the A.P. policies' own, e.g. the
+    restaurant's ``followup:1``)."""
+    decision_weight: float = 1.0
+    """w of the decision-level quality's totals, cost + w V (the A.P. policies' weight)."""
     arch: str = "sage"
     """Graph layers: ``sage`` (the paper's SAGEConv) or ``transformer`` (the follow-up's
     TransformerConv + BatchNorm)."""
@@ -129,6 +136,10 @@ class TrainConfig:
                 )
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise AntplanError(f"train config: lr must be a positive number, got {self.lr}")
+        if not (math.isfinite(self.decision_weight) and self.decision_weight >= 0):
+            raise AntplanError(
+                f"train config: decision_weight must be a number >= 0, got {self.decision_weight}"
+            )
 
     def _check_arch(self) -> None:
         if self.arch not in ARCHS:
@@ -289,6 +300,10 @@ def _load_data(config: TrainConfig, log: Log) -> tuple[GraphSet, GraphSet | None
             f"{config.val}: a {val_set.domain} data set; the training set {config.train} is "
             f"{train_set.domain}"
         )
+    if config.decision_envs and config.val is not None:
+        known = get_domain(train_set.domain).candidate_generators
+        spec = parse_generator(config.decision_candidates, known)
+        config.decision_candidates = str(spec)
     return train_set, val_set
 
 
@@ -362,7 +377,10 @@ def _decisions(config: TrainConfig, model: AntModel, scale: float, domain: str, 
         verify_shard(path, sha)
         envs.append(env_from_json(read_shard_env_json(path)))
     est = Estimator(model, scale, config.robot_node, threads=None, domain=domain)
-    out = decision_quality(est, envs, config.decision_sequences, config.decision_length)
+    out = decision_quality(
+        est, envs, config.decision_sequences, config.decision_length,
+        generator=config.decision_candidates, weight=config.decision_weight,
+    )  # fmt: skip
     log(
         f"decisions: {out['multi_candidate_decisions']} with |G_tau| > 1 on {len(envs)} "
         f"validation envs ({time.perf_counter() - t:.1f} s)"
