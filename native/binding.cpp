@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "oracle.hpp"
 #include "planner.hpp"
 
 namespace nb = nanobind;
@@ -25,8 +26,9 @@ namespace {
 using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
-constexpr int kAbiVersion = 1;
+constexpr int kAbiVersion = 2;
 constexpr int64_t kDefaultMaxNodes = 5'000'000;
 
 struct PyProblem {
@@ -225,6 +227,63 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> lower_bounds(const PyProblem& self,
   return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
 }
 
+//! Graphs of many hand-empty states (graph.state_graphs without a robot node, vectorised there):
+//! (x (B, N, F) float32: the static features with every block's coordinates set to its
+//! location's; dynamic (B, 2, 2k) int64: (location, block) then (block, location) per block).
+nb::tuple state_graphs_rows(F32Mat x_static, F32Mat place_xy, int first_location, int first_block,
+                            int xy, I32Mat blocks) {
+  const size_t N = x_static.shape(0), F = x_static.shape(1), P = place_xy.shape(0);
+  const size_t B = blocks.shape(0), k = blocks.shape(1);
+  if (place_xy.shape(1) != 2 || xy < 0 || size_t(xy) + 2 > F || first_block < 0 ||
+      size_t(first_block) + k > N || first_location < 0)
+    throw std::invalid_argument("layout indices out of range");
+  const int32_t* bl = blocks.data();
+  for (size_t q = 0; q < B * k; ++q)
+    if (bl[q] < 0 || size_t(bl[q]) >= P || size_t(first_location + bl[q]) >= N)
+      throw std::invalid_argument("block location out of range (a held block?)");
+  auto* x = new float[B * N * F > 0 ? B * N * F : 1];
+  auto* dyn = new int64_t[B * 4 * k > 0 ? B * 4 * k : 1];
+  const float *xs = x_static.data(), *pxy = place_xy.data();
+  for (size_t b = 0; b < B; ++b) {
+    float* xb = x + b * N * F;
+    std::copy(xs, xs + N * F, xb);
+    int64_t* src = dyn + b * 4 * k;
+    int64_t* dst = src + 2 * k;
+    for (size_t i = 0; i < k; ++i) {
+      const int32_t l = bl[b * k + i];
+      xb[(first_block + i) * F + xy] = pxy[2 * l];
+      xb[(first_block + i) * F + xy + 1] = pxy[2 * l + 1];
+      const int64_t loc = first_location + l, node = int64_t(first_block + i);
+      src[i] = loc, dst[i] = node;
+      src[k + i] = node, dst[k + i] = loc;
+    }
+  }
+  nb::capsule ox(x, [](void* q) noexcept { delete[] static_cast<float*>(q); });
+  nb::capsule od(dyn, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::make_tuple(nb::ndarray<nb::numpy, float, nb::ndim<3>>(x, {B, N, F}, ox),
+                        nb::ndarray<nb::numpy, int64_t, nb::ndim<3>>(dyn, {B, 2, 2 * k}, od));
+}
+
+//! Admissible lower bounds of solve_to's cost from one state to many exact placements (the
+//! search heuristic of each; no search): (N,) int64.
+nb::ndarray<nb::numpy, int64_t, nb::ndim<1>> bounds_to_many(const PyProblem& self,
+                                                            std::vector<int32_t> blocks, int robot,
+                                                            int held, I32Mat targets) {
+  const int n = self.p.n_blocks;
+  const size_t N = targets.shape(0);
+  if (int(targets.shape(1)) != n) throw std::invalid_argument("targets: one column per block");
+  const std::string err = antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  const std::vector<int32_t> none(size_t(n), -1);
+  auto* out = new int64_t[N > 0 ? N : 1];
+  for (size_t i = 0; i < N; ++i) {
+    const antplan::CompiledGoal g(self.p, none.data(), targets.data() + i * n, n, false);
+    out[i] = antplan::lower_bound(self.p, g, blocks.data(), robot, held);
+  }
+  nb::capsule o(out, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::ndarray<nb::numpy, int64_t, nb::ndim<1>>(out, {N}, o);
+}
+
 //! solve_to for many exact placements from one state, costs and ends only: (costs (N,) int64,
 //! ends (N, n_blocks + 2) int32: end blocks, robot, held); an unsolved row ends at the start.
 nb::tuple solve_to_many(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
@@ -263,7 +322,6 @@ nb::tuple solve_to_many(const PyProblem& self, std::vector<int32_t> blocks, int 
                         nb::ndarray<nb::numpy, int32_t, nb::ndim<2>>(ends, {N, w}, oe));
 }
 
-using F32Mat = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 //! One hand-empty state's GNN graph from its environment's layout (graph.single_state_graph's
 //! common path): (x, kinds, links), x the static features with every block's coordinates
@@ -308,18 +366,158 @@ nb::tuple state_graph(F32Mat x_static, F32Mat place_xy, I64Mat static_links, int
                         nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(links, {E, 2}, ol));
 }
 
+//! Every goal's optimal plan from one state and its waypoints: (counts (G,) int32, -1 where
+//! unsolvable; rows (W, n_blocks + 1) int32: blocks then robot; costs (W,) int64; n_actions (W,)
+//! int32), the waypoints of goal 0 first.
+nb::tuple waypoints_many(const PyProblem& self, std::vector<int32_t> blocks, int robot, int held,
+                         std::vector<const PyGoal*> goals, int64_t max_nodes) {
+  for (const PyGoal* g : goals) check_goal_owner(self, g);
+  if (max_nodes < 1) throw std::invalid_argument("max_nodes must be positive");
+  const std::string err = antplan::check_state(self.p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  const size_t n = blocks.size();
+  std::vector<int32_t> counts, rows, acts;
+  std::vector<int64_t> costs;
+  bool limit = false;
+  {
+    nb::gil_scoped_release release;
+    for (const PyGoal* g : goals) {
+      const antplan::Result r = antplan::solve(self.p, g->g, blocks.data(), robot, held, true, max_nodes);
+      limit = limit || r.cost == -2;
+      if (r.cost < 0) {
+        counts.push_back(-1);
+        continue;
+      }
+      const auto ways = antplan::waypoints(self.p, blocks, robot, held, r.macros);
+      counts.push_back(int32_t(ways.size()));
+      for (const antplan::Waypoint& w : ways) {
+        rows.insert(rows.end(), w.blocks.begin(), w.blocks.end());
+        rows.push_back(w.robot);
+        costs.push_back(w.cost);
+        acts.push_back(w.n_actions);
+      }
+    }
+  }
+  if (limit) throw std::runtime_error("search node limit exceeded");
+  auto vec = [](auto&& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    auto* d = new std::vector<T>(std::move(v));
+    nb::capsule o(d, [](void* q) noexcept { delete static_cast<std::vector<T>*>(q); });
+    return nb::ndarray<nb::numpy, T, nb::ndim<1>>(d->data(), {d->size()}, o);
+  };
+  return nb::make_tuple(vec(std::move(counts)), rows_array(std::move(rows), n + 1),
+                        vec(std::move(costs)), vec(std::move(acts)));
+}
+
+//! The exact V_AP of one environment's tasks with its memo (hill-climbing's fused path).
+struct PyOracle {
+  antplan::Oracle o;
+  nb::object keep;  // the Problem and the goals the oracle points into
+};
+
+PyOracle* make_oracle(nb::handle self_obj, const PyProblem& self,
+                      std::vector<const PyGoal*> goals, std::vector<double> probs,
+                      int64_t max_nodes, int64_t memo_states) {
+  if (goals.size() != probs.size() || goals.empty())
+    throw std::invalid_argument("oracle: one probability per goal, at least one goal");
+  if (max_nodes < 1 || memo_states < 1)
+    throw std::invalid_argument("oracle: max_nodes and memo_states must be positive");
+  nb::list keep;
+  keep.append(self_obj);
+  std::vector<const antplan::CompiledGoal*> compiled;
+  for (const PyGoal* g : goals) {
+    check_goal_owner(self, g);
+    compiled.push_back(&g->g);
+    keep.append(nb::find(g));
+  }
+  return new PyOracle{antplan::Oracle{&self.p, std::move(compiled), std::move(probs), max_nodes,
+                                      size_t(memo_states), {}},
+                      keep};
+}
+
+//! (initial value, trace (rounds,) float64, moves [(round, task, cost, n_actions, macros)],
+//! end blocks, end robot, end held) of _climb_exact from a state.
+nb::tuple climb(PyOracle& self, std::vector<int32_t> blocks, int robot, int held,
+                std::vector<int32_t> drawn) {
+  const antplan::Problem& p = *self.o.problem;
+  const std::string err = antplan::check_state(p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  antplan::ClimbResult r;
+  {
+    nb::gil_scoped_release release;
+    r = self.o.climb(blocks, robot, held, drawn);
+  }
+  nb::list moves;
+  for (const antplan::Move& mv : r.moves)
+    moves.append(nb::make_tuple(mv.round, mv.task, mv.cost, mv.n_actions, macro_list(mv.plan)));
+  auto* trace = new std::vector<double>(std::move(r.trace));
+  nb::capsule owner(trace, [](void* q) noexcept { delete static_cast<std::vector<double>*>(q); });
+  nb::ndarray<nb::numpy, double, nb::ndim<1>> tr(trace->data(), {trace->size()}, owner);
+  return nb::make_tuple(r.initial, tr, moves, int_tuple(r.blocks), r.robot, r.held);
+}
+
+//! The oracle's decision (Oracle::decide): (myopic (cost, macros, end_blocks, end_robot,
+//! end_held), total, capped, chosen, estimate, myopic_estimate, cost, macros, blocks, robot).
+nb::tuple oracle_decide(PyOracle& self, std::vector<int32_t> blocks, int robot, int held,
+                        const PyGoal* goal, I32Vec target, int limit, double weight) {
+  const antplan::Problem& p = *self.o.problem;
+  if (goal == nullptr) throw std::invalid_argument("goal must not be None");
+  if (&goal->owner->p != self.o.problem)
+    throw std::invalid_argument("goal was compiled for a different environment");
+  if (target.shape(0) != size_t(p.n_blocks))
+    throw std::invalid_argument("target must have one entry per block");
+  for (size_t b = 0; b < size_t(p.n_blocks); ++b)
+    if (target(b) < -1 || target(b) >= p.n_regions)
+      throw std::invalid_argument("target region out of range");
+  if (limit < 1 || !(weight > 0)) throw std::invalid_argument("limit >= 1 and weight > 0");
+  const std::string err = antplan::check_state(p, blocks.data(), int(blocks.size()), robot, held);
+  if (!err.empty()) throw std::invalid_argument("state: " + err);
+  antplan::Decision d;
+  {
+    nb::gil_scoped_release release;
+    d = self.o.decide(blocks, robot, held, goal->g, target.data(), limit, weight);
+  }
+  nb::tuple myopic = nb::make_tuple(d.plan.cost, macro_list(d.plan.macros), int_tuple(d.end_blocks),
+                                    d.end_robot, d.end_held);
+  return nb::make_tuple(myopic, d.total, d.capped, d.chosen, d.estimate, d.myopic_estimate,
+                        d.cost, macro_list(d.macros), int_tuple(d.blocks), d.robot);
+}
+
 }  // namespace
 
 NB_MODULE(_native, m) {
   m.doc() = "antplan native exact planner: A* over pick-and-place macro steps (C++17).";
   m.def("abi_version", []() { return kAbiVersion; }, "Version of the native planner's Python ABI.");
   m.attr("DEFAULT_MAX_NODES") = kDefaultMaxNodes;
+  m.def("state_graphs_rows", &state_graphs_rows, "x_static"_a, "place_xy"_a, "first_location"_a,
+        "first_block"_a, "xy"_a, "blocks"_a,
+        "Hand-empty states' graphs: (x (B, N, F) float32, dynamic (B, 2, 2k) int64).");
   m.def("state_graph", &state_graph, "x_static"_a, "place_xy"_a, "static_links"_a,
         "first_location"_a, "first_block"_a, "xy"_a, "blocks"_a,
         "One hand-empty state's graph: (x (N, F) float32, kinds (E,) int64, links (E, 2) int64).");
 
   nb::class_<PyGoal>(m, "Goal", "A goal compiled for one Problem (create with Problem.goal).")
       .def_prop_ro("n_goal_blocks", [](const PyGoal& g) { return g.g.k; });
+
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const antplan::unsolvable_task& e) {
+      PyErr_SetString(PyExc_LookupError, e.what());
+    }
+  });
+
+  nb::class_<PyOracle>(m, "Oracle", "The exact V_AP of an environment's tasks (Problem.oracle).")
+      .def("climb", &climb, "blocks"_a, "robot"_a, "held"_a, "drawn"_a,
+           "Hill-climbing on the exact V_AP over the rounds' tasks `drawn` (prepare.py's\n"
+           "_climb_exact): (initial, trace, moves, end_blocks, end_robot, end_held); a task\n"
+           "unsolvable from some state raises LookupError('task J is unsolvable').")
+      .def("decide", &oracle_decide, "blocks"_a, "robot"_a, "held"_a, "goal"_a, "target"_a,
+           "limit"_a, "weight"_a,
+           "The oracle's decision for one task (Alg. 1, exact V_AP, cost + weight V):\n"
+           "(myopic (cost, macros, end_blocks, end_robot, end_held), total, capped, chosen,\n"
+           "estimate, myopic_estimate, cost, macros, blocks, robot); capped: not decided.")
+      .def_prop_ro("memo_size", [](const PyOracle& o) { return o.o.memo.size(); });
 
   nb::class_<PyProblem>(m, "Problem", "One environment compiled once (validated on creation).")
       .def("__init__",
@@ -361,6 +559,22 @@ NB_MODULE(_native, m) {
            "(cost, macros, end_blocks, end_robot, end_held).")
       .def("lower_bounds", &lower_bounds, "blocks"_a, "robot"_a, "held"_a, "goals"_a,
            "Admissible lower bounds of `costs` (the search heuristic), (states, goals) int64.")
+      .def(
+          "oracle",
+          [](nb::handle self_obj, std::vector<const PyGoal*> goals, std::vector<double> probs,
+             int64_t max_nodes, int64_t memo_states) {
+            return make_oracle(self_obj, nb::cast<const PyProblem&>(self_obj), std::move(goals),
+                               std::move(probs), max_nodes, memo_states);
+          },
+          "goals"_a, "probs"_a, "max_nodes"_a = kDefaultMaxNodes, "memo_states"_a = 100000,
+          "The exact V_AP of these goals with these probabilities (an Oracle).")
+      .def("waypoints_many", &waypoints_many, "blocks"_a, "robot"_a, "held"_a, "goals"_a,
+           "max_nodes"_a = kDefaultMaxNodes,
+           "Every goal's optimal plan from one state and its waypoints (after every place):\n"
+           "(counts (G,) int32, -1 unsolvable; rows (W, n_blocks + 1) int32; costs (W,) int64;\n"
+           "n_actions (W,) int32).")
+      .def("bounds_to_many", &bounds_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
+           "Admissible lower bounds of solve_to_many's costs (the search heuristic), (N,) int64.")
       .def("solve_to_many", &solve_to_many, "blocks"_a, "robot"_a, "held"_a, "targets"_a,
            "max_nodes"_a = kDefaultMaxNodes,
            "Optimal plans to many exact placements (rows of `targets`), costs and ends only:\n"

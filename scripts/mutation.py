@@ -36,9 +36,10 @@ MUTANTS = ROOT / "mutants"
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
-NATIVE_MODULES = ("antplan._native", "antplan._restaurant")
-"""The compiled planners (blockworld, restaurant): each is linked into the mutated copy, or
-its tests would quietly fall back to the slow reference planner and time out."""
+NATIVE_MODULES = ("antplan._native", "antplan._restaurant", "antplan._sage")
+"""The compiled planners (blockworld, restaurant) and training engine: each is linked into the
+mutated copy, or the planners' tests would quietly fall back to the slow reference planner and
+time out, and every training test would fail (a false kill)."""
 
 
 def _native_libraries() -> list[Path]:
@@ -162,7 +163,9 @@ def run_tests(
         f" mutation._unhook_editable_install(); sys.path.insert(0, {str(src)!r});"
         " import pytest; sys.exit(pytest.main(sys.argv[1:]))"
     )
-    args = [sys.executable, "-c", code, "-q", "-x", "-p", "no:randomly", *tests]
+    # -n 0: in this process (addopts' -n auto would run the tests in xdist workers, which
+    # import the installed antplan, not the mutated copy)
+    args = [sys.executable, "-c", code, "-q", "-x", "-n", "0", "-p", "no:randomly", *tests]
     env = {**os.environ, **(env or {})}
     return subprocess.run(args, cwd=ROOT, env=env, check=False, capture_output=capture, text=True)
 

@@ -106,6 +106,10 @@ def test_a_limit_on_a_candidate_stops_the_decision(policy):
 @requires_native
 @pytest.mark.parametrize("weight", [1.0, 5.0])
 def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight):
+    """On an antplan-v1 map, where its shares were measured. (On the followup world's map
+    20001 the myopic ``clear countertop`` of the crowded state piles 9 objects on the
+    dishwasher, and the exact ``clear dishwasher`` from such a pile takes the native planner
+    tens of seconds on either world's map: minutes for this test; issue 24, item 1.)"""
     native = get_planner("native", domain="restaurant")
     rng = np.random.default_rng(5)
     counted = Counting(native)
@@ -114,7 +118,7 @@ def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight):
     slow = Anticipatory(exact_estimator(Plain(native)), Plain(native), exact_ends=True,
                         weight=weight, max_candidates=300)  # fmt: skip
     total = 0
-    env = DOMAIN.generate(20001, DOMAIN.default_config())
+    env = DOMAIN.generate(20001, DOMAIN.config_from_json({"world": "antplan-v1"}))
     for state, task in _decisions(env, rng, 10):
         a, b = fast(env, state, task), slow(env, state, task)
         assert (a.cost, a.actions, a.end_state, a.stats) == (b.cost, b.actions, b.end_state,

@@ -148,11 +148,13 @@ def test_dask_scheduler_gives_the_same_rows(results, tmp_path):
     from dask.distributed import LocalCluster
 
     cfg, folder = results
-    with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as cluster:
-        run_evaluation(cfg, tmp_path, scheduler=cluster.scheduler_address)
-    a, b = ev.load_rows(folder), ev.load_rows(tmp_path)
+    with LocalCluster(  # ports (0: no 8787) and files of its own (docs/testing.md)
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+        scheduler_port=0, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        local_directory=str(tmp_path / "scratch"),
+    ) as cluster:  # fmt: skip
+        run_evaluation(cfg, tmp_path / "out", scheduler=cluster.scheduler_address)
+    a, b = ev.load_rows(folder), ev.load_rows(tmp_path / "out")
     for col in ("env", "sequence", "index", "planner", "task", "cost", "prep_cost", "candidates"):
         assert list(a[col]) == list(b[col]), col
 
@@ -335,11 +337,10 @@ def _loaded(monkeypatch, path, nan=(), target_scale=1.0):
     """``path`` as if loaded (in load_estimator's cache): a small model with the parameters
     ``nan`` set to NaN, and ``target_scale``. A checkpoint file cannot hold these (load_checkpoint
     refuses it as damaged): check_model is the guard for an estimator that got past it."""
-    from types import SimpleNamespace
-
     import torch
 
     from antplan.domains import get_domain
+    from antplan.learning.estimator import Estimator
     from antplan.learning.model import AntModel, ModelConfig
 
     model = AntModel(ModelConfig(in_features=get_domain("blockworld").graph.n_features, hidden=4))
@@ -347,9 +348,7 @@ def _loaded(monkeypatch, path, nan=(), target_scale=1.0):
         for n, w in model.named_parameters():
             if n in nan:
                 w.fill_(float("nan"))
-    monkeypatch.setitem(
-        ev._ESTIMATORS, path, SimpleNamespace(model=model, target_scale=target_scale)
-    )
+    monkeypatch.setitem(ev._ESTIMATORS, path, Estimator(model, target_scale=target_scale))
     return [n for n, _ in model.named_parameters() if n in nan]
 
 

@@ -33,21 +33,26 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, lru_cache
 from typing import Any
 
 import numpy as np
 
+from antplan.anticipation.cost import ExactVAP, expected_cost, task_goals
 from antplan.core.candidates import ALG1, parse_generator
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
-from antplan.core.types import Action, Goal, Planner
-from antplan.planning.base import solve_checked, solve_many
+from antplan.core.types import Action, Capability, Goal, Planner
+from antplan.planning.base import has, solve_checked, solve_many
 from antplan.planning.simulate import simulate
 
 ValueEstimator = Callable[[Env, Sequence[State]], np.ndarray]
 """Anything ``est(env, states) -> float64 (N,)`` estimating V_AP (learned or exact)."""
 
+PRUNE_FROM = 16
+"""Fewest candidates for which A.P. and the oracle branch and bound over the candidates' plans
+(planner bounds, one plan at a time); below it planning them all in one batch is faster (the
+blockworld's 3-5 candidates), and either way the choice is the same."""
 MAX_CANDIDATES = 5000
 """Most alternate goal states kept per decision (the ``limit`` of
 :meth:`~antplan.core.domain.Env.alternate_goal_states`)."""
@@ -59,6 +64,10 @@ EXTRA_POLICIES = ("oracle-h",)
 with the expected myopic cost of the next H tasks (issue 15's horizon option)."""
 ALL_POLICIES = POLICY_NAMES + EXTRA_POLICIES
 """Every policy :func:`make_planner` builds."""
+ACCEPT_RULES = ("all", "below-myopic")
+"""Which candidates A.P. may choose: ``all`` (Alg. 1, Eq. 2) or ``below-myopic``, only those
+whose V is below the myopic end state's (the restaurant follow-up's rule), then the least
+cost + w V among them and the myopic end state."""
 ORACLES = ("oracle-ap", "oracle-prep", "oracle-h")
 """The policies that use exact planning values (no model, many more planner calls)."""
 LEARNED = ("ap", "prep-myopic", "prep-ap")
@@ -85,15 +94,15 @@ class Decision:
 
 def exact_estimator(planner: Planner | None = None) -> ValueEstimator:
     """The exact V_AP of Eq. 3 as an estimator, computed with ``planner`` (default: the env's
-    domain default backend); a cost-matrix capable planner answers each batch in one call."""
-    from antplan.anticipation.cost import anticipatory_cost
+    domain default backend): an :class:`~antplan.anticipation.cost.ExactVAP`."""
+    return ExactVAP(planner)
 
-    def v_ap(env: Env, states: Sequence[State]) -> np.ndarray:
-        return anticipatory_cost(env, states, planner)
 
-    v_ap.exact = True  # type: ignore[attr-defined]
-    v_ap.vap_backend = (planner,)  # type: ignore[attr-defined]  # this very V_AP: may prune
-    return v_ap
+@lru_cache(maxsize=4096)
+def goal_of(task: Task) -> Goal:
+    """``task.goal()``, built once per task (tasks are immutable; policies ask at every
+    decision)."""
+    return task.goal()
 
 
 @cache
@@ -183,29 +192,26 @@ def _bounded_exact(
     is then above the minimum, so the argmin and its ties are unchanged. None (compute them
     all) unless ``estimator`` is :func:`exact_estimator`'s and its planner has
     ``lower_bounds``."""
-    marked = getattr(estimator, "vap_backend", None)
-    if marked is None or len(states) < 3:
+    if not isinstance(estimator, ExactVAP) or len(states) < 3:
         return None
-    planner = _backend(marked[0], env)
+    planner = _backend(estimator.planner, env)
     bounds = getattr(planner, "lower_bounds", None)
     if bounds is None:
         return None
-    from antplan.anticipation.cost import expected_cost
-
-    matrix = np.asarray(bounds(env, states, [t.goal() for t, _ in env.tasks]), dtype=np.int64)
+    matrix = np.asarray(bounds(env, states, task_goals(env)), dtype=np.int64)
     key = costs + expected_cost(env, matrix)
     best, todo = np.inf, [0]
     for i in np.argsort(key, kind="stable").tolist():
         if i == 0:
             continue
         if todo and (len(todo) >= _BATCH or key[i] > best + _slack(best)):
-            best = min(best, _exact_rows(env, states, costs, matrix, todo, planner))
+            best = min(best, _exact_rows(env, states, costs, matrix, todo, estimator))
             todo = []
         if key[i] > best + _slack(best):
             break  # sorted: every later state's total is above the best too
         todo.append(i)
     if todo:
-        _exact_rows(env, states, costs, matrix, todo, planner)
+        _exact_rows(env, states, costs, matrix, todo, estimator)
     return expected_cost(env, matrix)  # the shape of the unpruned call: the same bits per row
 
 
@@ -218,11 +224,11 @@ def _slack(best: float) -> float:
     return 1e-9 * (1.0 + abs(best))
 
 
-def _exact_rows(env: Env, states, costs, matrix: np.ndarray, rows: list, planner) -> float:
+def _exact_rows(
+    env: Env, states, costs, matrix: np.ndarray, rows: list, estimator: ExactVAP
+) -> float:
     """Exact task costs of ``rows`` into ``matrix``; the least total among them."""
-    from antplan.anticipation.cost import expected_cost, task_costs
-
-    exact = task_costs(env, [states[i] for i in rows], planner)
+    exact = estimator.rows(env, [states[i] for i in rows])
     matrix[rows] = exact
     return float(np.min(costs[rows] + expected_cost(env, exact)))
 
@@ -239,7 +245,7 @@ def _bounds(planner: Planner) -> bool:
 def _prunes(planner: Planner, estimator: ValueEstimator) -> bool:
     """Whether the learned A.P. plans only the candidates that can decide its choice
     (:func:`_pruned_costs`: a planner with bounds, an estimator that does not plan itself)."""
-    return _bounds(planner) and getattr(estimator, "vap_backend", None) is None
+    return _bounds(planner) and not isinstance(estimator, ExactVAP)
 
 
 def _pruned_costs(
@@ -277,7 +283,7 @@ def _branch_and_bound(planner: Planner, env: Env, state: State, cands, costs, ke
 
 def _pruned_oracle(
     planner: Planner, estimator: ValueEstimator, env: Env, state: State, first: tuple,
-    cands: Sequence[State], weight: float,
+    cands: Sequence[State], weight: float, prune_from: int = 3, accept: str = "all",
 ) -> tuple[list, np.ndarray, np.ndarray] | None:  # fmt: skip
     """The oracle's argmin of cost + ``weight`` x exact V_AP(settled end state) by branch and
     bound: (plans, costs, estimates) whose :meth:`Anticipatory._pick` is that of planning and
@@ -287,21 +293,20 @@ def _pruned_oracle(
     the plan cost + ``weight`` x the V_AP of the V_AP planner's ``end_bounds`` (any end state a
     plan to the candidate can reach); each is planned while its key is within the best exact
     total, then bounded again at its actual end (``lower_bounds``) before its exact V_AP. The
-    others keep their keys (totals above the minimum) and ``plans[i]`` None. None (plan them
-    all) without those methods."""
-    marked = getattr(estimator, "vap_backend", None)
-    if marked is None or len(cands) < 3 or not _bounds(planner):
+    others keep their keys (totals above the minimum) and ``plans[i]`` None; under
+    ``accept="below-myopic"`` a candidate whose exact V is not below the myopic end state's
+    neither wins nor bounds. None (plan them all) without those methods."""
+    if not isinstance(estimator, ExactVAP) or len(cands) < prune_from or not _bounds(planner):
         return None
-    vplanner = _backend(marked[0], env)
+    vplanner = _backend(estimator.planner, env)
     if getattr(vplanner, "end_bounds", None) is None:
         return None
-    from antplan.anticipation.cost import expected_cost, task_costs
-
-    goals = [t.goal() for t, _ in env.tasks]
+    goals = task_goals(env)
     costs = np.concatenate([[float(first[0])], planner.target_bounds(env, state, cands[1:])])
-    exact0 = task_costs(env, [env.settle(first[2])], vplanner)
+    exact0 = estimator.rows(env, [env.settle(first[2])])
     matrix = np.concatenate([exact0, vplanner.end_bounds(env, cands[1:], goals)]).astype(np.int64)
     key = costs + weight * expected_cost(env, matrix)
+    v0 = expected_cost(env, exact0)[0]
     plans: list = [first] + [None] * (len(cands) - 1)
 
     def total(i: int, cost: int, end: State, best: float) -> float | None:
@@ -309,8 +314,11 @@ def _pruned_oracle(
         matrix[i] = vplanner.lower_bounds(env, [settled], goals)[0]
         if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
             return None  # bounded at its actual end: no exact V_AP needed
-        matrix[i] = task_costs(env, [settled], vplanner)[0]
-        return float(cost + weight * expected_cost(env, matrix[i : i + 1])[0])
+        matrix[i] = estimator.rows(env, [settled])[0]
+        value = expected_cost(env, matrix[i : i + 1])[0]
+        if accept == "below-myopic" and not value < v0:
+            return None  # not acceptable: it can never be chosen, nor bound the others
+        return float(cost + weight * value)
 
     _branch_and_bound(planner, env, state, cands, costs, key, total)
     return plans, costs, expected_cost(env, matrix)
@@ -326,7 +334,7 @@ class Myopic:
         self.planner = planner
 
     def __call__(self, env: Env, state: State, task: Task) -> Decision:
-        cost, actions, end = _solve(_backend(self.planner, env), env, state, task.goal())
+        cost, actions, end = _solve(_backend(self.planner, env), env, state, goal_of(task))
         return Decision(end, actions, cost, {"candidates": 1})
 
 
@@ -335,7 +343,10 @@ class Anticipatory:
 
     ``exact_ends=True`` (the oracle) scores every candidate at the end state its plan reaches.
     ``weight`` w scores V*_{s'}(s0) + w estimate(s') (the paper: 1; the restaurant follow-up
-    ranks by cost + 5 V).
+    ranks by cost + 5 V). From ``prune_from`` candidates on, the candidates' plans are branched
+    and bounded where the planner gives bounds (:data:`PRUNE_FROM`; the same choice).
+    ``accept="below-myopic"`` lets it choose only candidates whose V is below the myopic end
+    state's (:data:`ACCEPT_RULES`).
     """
 
     def __init__(
@@ -348,9 +359,14 @@ class Anticipatory:
         max_candidates: int = MAX_CANDIDATES,
         generator: str = ALG1,
         weight: float = 1.0,
+        prune_from: int = PRUNE_FROM,
+        accept: str = "all",
     ):
         if not (isinstance(weight, int | float) and 0 < weight < float("inf")):
             raise AntplanError(f"A.P. weight: expected a positive number, got {weight!r}")
+        if accept not in ACCEPT_RULES:
+            known = ", ".join(ACCEPT_RULES)
+            raise AntplanError(f"A.P. acceptance rule '{accept}': expected one of {known}")
         self.estimator = estimator
         self.planner = planner
         self.name = name
@@ -358,13 +374,21 @@ class Anticipatory:
         self.max_candidates = max_candidates
         self.generator = generator
         self.weight = float(weight)
+        self.prune_from = prune_from
+        self.accept = accept
         self.prepare = None
 
     def candidates(self, env: Env, state: State, task: Task) -> tuple[Decision, list[State]]:
-        """The myopic decision and G_tau (its end state first)."""
-        cost, actions, end = _solve(_backend(self.planner, env), env, state, task.goal())
+        """The myopic decision and G_tau (its end state first); in one call where the planner
+        can ``decide`` (Alg. 1's candidates of the plan ``solve`` finds: the same list)."""
+        planner, limit = _backend(self.planner, env), self.max_candidates
+        if self.generator == ALG1 and has(planner, Capability.DECIDE):
+            d = planner.decide(env, state, task, goal_of(task), limit, limit)
+            if d.cost < 0:
+                raise AntplanError(f"environment {env.seed}: task '{task}' is unsolvable")
+            return Decision(d.end, tuple(d.actions), int(d.cost)), list(d.candidates)
+        cost, actions, end = _solve(planner, env, state, goal_of(task))
         myopic = Decision(end, actions, cost)
-        limit = self.max_candidates
         if self.generator == ALG1:  # the protocol's original call: every domain has it
             cands = env.alternate_goal_states(state, task, actions, end, limit)
         else:
@@ -373,7 +397,29 @@ class Anticipatory:
             )
         return myopic, cands
 
+    def _native_oracle(self, env: Env, state: State, task: Task) -> Decision | None:
+        """The oracle's decision in one native call where the planner offers it (Alg. 1's
+        candidates, the exact V_AP of this planner): the same choice and stats."""
+        planner = _backend(self.planner, env)
+        est = self.estimator
+        if not (self.exact_ends and self.generator == ALG1 and isinstance(est, ExactVAP)):
+            return None
+        if self.accept != "all":
+            return None
+        if est.planner not in (None, self.planner) or not has(planner, Capability.EXACT_DECIDE):
+            return None
+        d = planner.exact_decide(env, state, task, goal_of(task), self.max_candidates, self.weight)
+        if d is None:
+            return None
+        stats: dict[str, Any] = {"candidates": d.total, "chosen": d.chosen}
+        if d.total > 1:
+            stats |= {"estimate": d.estimate, "myopic_estimate": d.myopic_estimate}
+        return Decision(d.end, tuple(d.actions), d.cost, stats)
+
     def __call__(self, env: Env, state: State, task: Task) -> Decision:
+        fused = self._native_oracle(env, state, task)
+        if fused is not None:
+            return fused
         myopic, cands = self.candidates(env, state, task)
         if len(cands) == 1:  # G_tau = {pi's end state}: nothing to choose, no estimate needed
             return Decision(
@@ -383,9 +429,11 @@ class Anticipatory:
         plans = None
         if self.exact_ends:
             plans, best, stats = self._oracle_choice(env, state, myopic, cands, planner)
-        elif _prunes(planner, self.estimator):  # the same choice, fewer candidates planned
+        elif len(cands) >= self.prune_from and _prunes(planner, self.estimator):
+            # the same choice, fewer candidates planned
             estimates = self._estimate(env, cands)
-            costs = _pruned_costs(planner, env, state, cands, myopic.cost, self.weight * estimates)
+            wv = np.where(self._accepted(estimates), self.weight * estimates, np.inf)
+            costs = _pruned_costs(planner, env, state, cands, myopic.cost, wv)
             best, stats = self._pick(costs, estimates)
         else:
             rest = _candidate_costs(planner, env, state, cands[1:])
@@ -415,7 +463,10 @@ class Anticipatory:
         :func:`_pruned_oracle` where the planners give bounds (``plans[i]`` None for a
         candidate it never planned)."""
         first = (myopic.cost, myopic.actions, myopic.end_state)
-        pruned = _pruned_oracle(planner, self.estimator, env, state, first, cands, self.weight)
+        pruned = _pruned_oracle(
+            planner, self.estimator, env, state, first, cands, self.weight, self.prune_from,
+            self.accept,
+        )  # fmt: skip
         if pruned is not None:
             plans, costs, estimates = pruned
             best, stats = self._pick(costs, estimates)
@@ -440,7 +491,7 @@ class Anticipatory:
         (:func:`_bounded_exact`)."""
         scored = [env.settle(s) for s in scored]
         w, estimates = self.weight, None
-        if costs is not None:
+        if costs is not None and self.accept == "all":  # the bound prunes on the totals alone
             # argmin(costs + w V) = argmin(costs / w + V): the pruning works on the latter
             scaled = costs if w == 1 else costs / w
             estimates = _bounded_exact(self.estimator, env, scored, scaled)
@@ -457,6 +508,7 @@ class Anticipatory:
         """argmin(costs + weight x estimates), ties to the myopic end state, and its stats."""
         w = self.weight
         total = costs + estimates if w == 1 else costs + w * estimates
+        total = np.where(self._accepted(estimates), total, np.inf)
         best = int(np.argmin(total))
         if not total[best] < total[0]:
             best = 0  # ties (and NaN-free equality) keep the myopic end state and plan
@@ -466,6 +518,13 @@ class Anticipatory:
             "myopic_estimate": float(estimates[0]),
         }
         return best, stats
+
+    def _accepted(self, estimates: np.ndarray) -> np.ndarray:
+        """Which candidates may be chosen (the myopic end state always): bool (N,)."""
+        ok = np.ones(len(estimates), dtype=bool)
+        if self.accept == "below-myopic":
+            ok[1:] = estimates[1:] < estimates[0]
+        return ok
 
 
 class Prepared:
@@ -515,6 +574,30 @@ def candidate_generator(domain: str, text: str) -> str:
     return str(parse_generator(text, known))
 
 
+WEIGHTED = ("ap", "prep-ap", "oracle-ap", "oracle-prep", "oracle-h")
+"""The policies that choose by cost + w V: ``NAME@wW`` runs one at weight ``W`` whatever the
+experiment's weight (e.g. ``ap@w1``, the paper's cost + V beside the follow-up's cost + 5 V)."""
+
+
+def parse_policy(name: str) -> tuple[str, float | None]:
+    """``(policy, weight)`` of a policy name, ``weight`` None unless it is ``NAME@wW``; a
+    one-line :class:`AntplanError` for an unknown policy or a bad weight."""
+    base, sep, tail = name.partition("@")
+    if base not in ALL_POLICIES:
+        raise AntplanError(f"unknown planner '{name}' (known: {', '.join(ALL_POLICIES)})")
+    if not sep:
+        return base, None
+    if base not in WEIGHTED:
+        raise AntplanError(f"planner '{name}': only {', '.join(WEIGHTED)} take a weight (NAME@wW)")
+    try:
+        weight = float(tail[1:]) if tail.startswith("w") else float("nan")
+    except ValueError:
+        weight = float("nan")
+    if not 0 < weight < 1e6:
+        raise AntplanError(f"planner '{name}': expected NAME@wW with W a number above 0")
+    return base, weight
+
+
 def make_planner(
     name: str,
     estimator: ValueEstimator | None = None,
@@ -527,6 +610,7 @@ def make_planner(
     horizon_samples: int = 64,
     prep_method: str = "hill-climb",
     ap_weight: float = 1.0,
+    accept: str = "all",
 ):
     """The sequence policy called ``name`` (one of :data:`POLICY_NAMES` or
     :data:`EXTRA_POLICIES`) on backend ``planner`` (default: each env's domain default
@@ -536,21 +620,32 @@ def make_planner(
     policies prepare with ``prep_method`` (:data:`antplan.anticipation.prepare.METHODS`) for
     ``prep_iterations`` rounds or steps; ``oracle-prep`` hill-climbs on the exact V_AP, for
     :data:`ORACLE_PREP_ROUNDS` rounds when ``prep_method`` is not ``hill-climb``. Every A.P.
-    policy scores plan cost + ``ap_weight`` x V (the paper: 1)."""
+    policy scores plan cost + ``ap_weight`` x V (the paper: 1; ``NAME@wW``: W) and chooses
+    among the candidates ``accept`` allows (:data:`ACCEPT_RULES`)."""
     from antplan.anticipation.prepare import METHODS
 
-    if name not in ALL_POLICIES:
-        raise AntplanError(f"unknown planner '{name}' (known: {', '.join(ALL_POLICIES)})")
+    label = name
+    name, weight = parse_policy(name)
+    ap_weight = ap_weight if weight is None else weight
     if prep_method not in METHODS:
         known = ", ".join(METHODS)
         raise AntplanError(f"preparation method '{prep_method}': expected one of {known}")
     if name == "myopic":
         return Myopic(planner)
     opts = {"max_candidates": max_candidates, "generator": generator, "weight": ap_weight}
+    opts["accept"] = accept
+    policy = _policy(name, estimator, planner, opts, prep_iterations, prep_method,
+                     horizon, horizon_samples)  # fmt: skip
+    policy.name = label
+    return policy
+
+
+def _policy(name, estimator, planner, opts, prep_iterations, prep_method, horizon, samples):
+    """:func:`make_planner`'s policy ``name`` (a known base name) with the A.P. options."""
     if name == "oracle-h":
         from antplan.anticipation.horizon import horizon_estimator
 
-        est = horizon_estimator(horizon, horizon_samples, planner)
+        est = horizon_estimator(horizon, samples, planner)
         return Anticipatory(est, planner, name="oracle-h", exact_ends=True, **opts)
     if name in ORACLES:
         est = exact_estimator(planner)
