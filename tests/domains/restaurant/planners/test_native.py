@@ -176,7 +176,8 @@ def test_resource_limits_and_options(native):
     where = tuple((o * 5) % 13 for o in range(m.N_OBJECTS))
     goal = env.state_goal(dataclasses.replace(s, where=where, dirty=0))  # all move, washed
     r = native.solve(env, s, goal)
-    assert r.solved and r.stats["expanded"] > 256 and r.stats["peak_bytes"] > 2 << 20
+    # a search beyond the 1 MB of the limit below
+    assert r.solved and r.stats["expanded"] > 256 and r.stats["peak_bytes"] > 1 << 20
     r = NativePlanner(memory_limit_mb=1).solve(env, s, goal)
     assert r.status is Status.OUT_OF_MEMORY and r.stats["message"] == (
         "native planner: memory limit (1 MB) reached"
