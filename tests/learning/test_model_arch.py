@@ -140,7 +140,8 @@ def test_an_old_checkpoint_loads_as_the_papers_model(tmp_path):
     assert ck.model.config == ModelConfig(hidden=8)
     assert ck.model.config.arch == "sage" and ck.model.config.pool == "mean"
     paper = {"arch": "sage", "pool": "mean", "widths": None, "edge_features": False}
-    assert ck.train == {**old_train, **paper, "engine": "pyg"}  # trained before the native one
+    later = {"engine": "pyg", "decision_candidates": "alg1", "decision_weight": 1.0}
+    assert ck.train == {**old_train, **paper, **later}  # trained before those fields
     for k, v in model.state_dict().items():
         assert torch.equal(ck.model.state_dict()[k], v)
 
