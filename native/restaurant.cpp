@@ -941,7 +941,7 @@ class AStar {
         const int64_t hf = search_.h(s);
         if (hf > n.h) {
           n.h = hf;
-          if (!push_open(Entry{n.g + hf, n.g, e.node})) return stop(r, kMemoryLimit);
+          if (!push_open(Entry{f(n.g, hf), n.g, e.node})) return stop(r, kMemoryLimit);
           continue;
         }
       }
@@ -963,6 +963,11 @@ class AStar {
     return r;
   }
 
+  //! The open list's priority: g + h, or g + weight x h in a weighted A* (Limits::weight).
+  int64_t f(int64_t g, int64_t h) const {
+    return limits_.weight == 1.0 ? g + h : g + int64_t(limits_.weight * double(h));
+  }
+
   bool out_of_time() const {
     if (limits_.max_seconds <= 0) return false;
     const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0_;
@@ -973,7 +978,7 @@ class AStar {
     const int32_t fresh = int32_t(nodes_.size());
     if (!push(nodes_, Node{k, g, h, parent, from, step, false}, budget_)) return false;
     if (table_.find(nodes_, k, fresh, budget_) == -2) return false;
-    return push_open(Entry{g + h, g, fresh});
+    return push_open(Entry{f(g, h), g, fresh});
   }
 
   bool push_open(const Entry& e) {
@@ -999,7 +1004,7 @@ class AStar {
         Node& n = nodes_[size_t(old)];
         if (g2 >= n.g) return;
         n.g = g2, n.parent = e.node, n.from = s.robot, n.step = step;
-        ok = push_open(Entry{g2 + n.h, g2, old});
+        ok = push_open(Entry{f(g2, n.h), g2, old});
         return;
       }
       const int64_t h2 = search_.h_first(t);

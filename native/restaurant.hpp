@@ -105,6 +105,9 @@ constexpr int64_t kUnsolvable = -1, kMemoryLimit = -2, kTimeLimit = -3;
 struct Limits {
   int64_t max_bytes = int64_t(2) << 30;
   double max_seconds = 0.0;
+  //! f = g + weight x h: 1 is A* (optimal); above 1 a weighted A*, whose plans cost at most
+  //! weight x the optimum (satisficing, the follow-up's myopic planner's kind).
+  double weight = 1.0;
 };
 
 struct Result {

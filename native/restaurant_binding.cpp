@@ -28,7 +28,7 @@ using I64Mat = nb::ndarray<const int64_t, nb::ndim<2>, nb::c_contig, nb::device:
 using I32Mat = nb::ndarray<const int32_t, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using I32Vec = nb::ndarray<const int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
-constexpr int kAbiVersion = 2;
+constexpr int kAbiVersion = 3;
 constexpr int64_t kDefaultMemoryLimitMb = 2048;
 
 struct RestaurantPyProblem {
@@ -95,21 +95,23 @@ nb::list steps_list(const std::vector<rp::Step>& plan) {
 }
 
 //! The search limits from the Python arguments (memory in MB, time in seconds, 0: none).
-rp::Limits checked_limits(int64_t memory_limit_mb, double time_limit) {
+rp::Limits checked_limits(int64_t memory_limit_mb, double time_limit, double weight) {
   if (memory_limit_mb < 1 || memory_limit_mb > (int64_t(1) << 30))
     throw std::invalid_argument("memory_limit_mb must be in [1, 2^30]");
   if (!(time_limit >= 0.0) || time_limit > 1e9)
     throw std::invalid_argument("time_limit must be in [0, 1e9] seconds (0: none)");
+  if (!(weight >= 1.0) || weight > 100.0) throw std::invalid_argument("weight must be in [1, 100]");
   rp::Limits lim;
+  lim.weight = weight;
   lim.max_bytes = memory_limit_mb << 20;
   lim.max_seconds = time_limit;
   return lim;
 }
 
 nb::tuple solve(const RestaurantPyProblem& self, std::vector<int32_t> row, const RestaurantPyGoal* goal,
-                bool want_plan, int64_t memory_limit_mb, double time_limit) {
+                bool want_plan, int64_t memory_limit_mb, double time_limit, double weight) {
   check_goal_owner(self, goal);
-  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit);
+  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit, weight);
   const rp::State s = checked_state(row, "state");
   rp::Result r;
   {
@@ -121,13 +123,14 @@ nb::tuple solve(const RestaurantPyProblem& self, std::vector<int32_t> row, const
 
 nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const RestaurantPyProblem& self, I32Mat rows,
                                                    std::vector<const RestaurantPyGoal*> goals, int threads,
-                                                   int64_t memory_limit_mb, double time_limit) {
+                                                   int64_t memory_limit_mb, double time_limit,
+                                                   double weight) {
   const size_t N = rows.shape(0), T = goals.size();
   if (rows.shape(1) != size_t(rp::kRowWidth))
     throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
                                 " columns, got " + std::to_string(rows.shape(1)));
   if (threads < 1 || threads > 1024) throw std::invalid_argument("threads must be in [1, 1024]");
-  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit);
+  const rp::Limits lim = checked_limits(memory_limit_mb, time_limit, weight);
   for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
   const int32_t* R = rows.data();
   std::vector<rp::State> states(N);
@@ -204,15 +207,16 @@ NB_MODULE(_restaurant, m) {
            "Compile a goal: per object its goal container (-1 = none), object masks, the\n"
            "container mask to clear, the transients and the tank (-1 any, 0 dry, 1 water).")
       .def("solve", &solve, "state"_a, "goal"_a, "want_plan"_a = true,
-           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0,
-           "Optimal plan: (cost, [(op, a, b, c), ...], expanded, generated, peak bytes); cost\n"
+           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0, "weight"_a = 1.0,
+           "Optimal plan (weight 1; else a weighted A*'s, cost at most weight x optimal):\n"
+           "(cost, [(op, a, b, c), ...], expanded, generated, peak bytes); cost\n"
            "-1 if unsolvable, -2 (MEMORY_LIMIT) if the search would need more than\n"
            "memory_limit_mb, -3 (TIME_LIMIT) after time_limit seconds (0: none). state: 20\n"
            "integers (where[12], robot, held, dirty, water, coffee, machine_water, sandwich,\n"
            "fruit).")
       .def("costs", &costs, "states"_a, "goals"_a, "threads"_a = 1,
-           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0,
-           "Optimal costs (states, goals) int64 (-1 unsolvable, -2 memory limit, -3 time\n"
+           "memory_limit_mb"_a = kDefaultMemoryLimitMb, "time_limit"_a = 0.0, "weight"_a = 1.0,
+           "Optimal costs (weight 1; else a weighted A*'s) (states, goals) int64 (-1 unsolvable, -2 memory limit, -3 time\n"
            "limit; each search has its own limits); the GIL is released and the work is\n"
            "split over `threads` threads.")
       .def("heuristic", &heuristic, "state"_a, "goal"_a,

@@ -149,7 +149,8 @@ class ExperimentConfig:
     max_candidates: int = MAX_CANDIDATES
     """Cap on alternate goal states per decision."""
     backend: str = "native"
-    """Optimal planner backend (blockworld: ``native``, ``python`` or ``fd``); all are exact."""
+    """Planner backend of every policy (blockworld: ``native``, ``python`` or ``fd``, all exact;
+    the restaurant's ``weighted`` is satisficing, for the protocol comparison)."""
     world: dict | None = None
     """World configuration JSON of the environments (None: the domain's default)."""
     domain: str = DEFAULT_DOMAIN

@@ -22,6 +22,11 @@ PLANNERS: dict[str, PlannerSpec] = {
         "NativePlanner",
         "C++ exact A* (extension)",
     ),
+    "weighted": PlannerSpec(
+        "antplan.domains.restaurant.planners.native",
+        "WeightedNativePlanner",
+        "C++ weighted A*, w = 2 (satisficing: cost at most 2x optimal)",
+    ),
     "python": PlannerSpec(
         "antplan.domains.restaurant.planners.reference",
         "ReferencePlanner",

@@ -34,7 +34,7 @@ from antplan.domains.restaurant.world import Env
 REBUILD_HINT = (
     "rebuild it: pip install --force-reinstall --no-deps . (developers: pip install -e .)"
 )
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 try:
     from antplan import _restaurant
@@ -274,10 +274,13 @@ class NativePlanner:
             f"time_limit={self.time_limit})"
         )
 
+    weight = 1.0
+    """f = g + weight x h: 1, the optimal A* (:class:`WeightedNativePlanner` sets more)."""
+
     @property
-    def _limits(self) -> tuple[int, float]:
-        """The C++ calls' (memory_limit_mb, time_limit) arguments (0: no time limit)."""
-        return self.memory_limit_mb, self.time_limit or 0.0
+    def _limits(self) -> tuple[int, float, float]:
+        """The C++ calls' (memory_limit_mb, time_limit, weight) arguments (0: no time limit)."""
+        return self.memory_limit_mb, self.time_limit or 0.0, self.weight
 
     def limit_message(self, code: int) -> str:
         """What a search that stopped with ``code`` (-2 memory, -3 time) ran into."""
@@ -425,3 +428,33 @@ class NativePlanner:
                 raise AntplanError(f"{self.limit_message(cost)} (an exact goal)")
             out.append((int(cost), replay_steps(state, steps) if cost >= 0 else state))
         return out
+
+
+class WeightedNativePlanner(NativePlanner):
+    """The same search as a weighted A* (f = g + ``weight`` x h): satisficing, each plan costs
+    at most ``weight`` x the optimum (h is admissible; nodes are reopened). The follow-up's
+    myopic planner is satisficing (Fast Downward's ff-astar with weighted and greedy
+    fallbacks); this backend (registry name ``weighted``) measures what that changes
+    (docs/results-restaurant.md, "Protocol differences"). The bound methods stay admissible:
+    they bound the optimum, hence every plan."""
+
+    name = "weighted"
+
+    def __init__(
+        self,
+        weight: float = 2.0,
+        threads: int = 1,
+        memory_limit_mb: int | None = None,
+        time_limit: float | None = None,
+    ):
+        super().__init__(threads, memory_limit_mb, time_limit)
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (
+            1.0 <= weight <= 100.0
+        ):
+            raise AntplanError(f"native option 'weight': expected 1 to 100, got {weight!r}")
+        self.weight = float(weight)
+
+    def __repr__(self) -> str:
+        return super().__repr__()[:-1].replace("NativePlanner", "WeightedNativePlanner") + (
+            f", weight={self.weight:g})"
+        )
