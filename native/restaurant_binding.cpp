@@ -177,6 +177,48 @@ int64_t heuristic(const RestaurantPyProblem& self, std::vector<int32_t> row, con
   return rp::heuristic(self.p, goal->g, checked_state(row, "state"));
 }
 
+//! The heuristic of every (state, goal), (N, G) int64 (-1: a detected dead end); with
+//! every_place, the least over the robot at every place of max(h, 0) (the state's own robot
+//! place ignored): Python's lower_bounds and end_bounds, each in one call.
+nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> heuristics(const RestaurantPyProblem& self, I32Mat rows,
+                                                        std::vector<const RestaurantPyGoal*> goals,
+                                                        bool every_place) {
+  const size_t N = rows.shape(0), T = goals.size();
+  if (rows.shape(1) != size_t(rp::kRowWidth))
+    throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
+                                " columns, got " + std::to_string(rows.shape(1)));
+  for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
+  const int32_t* R = rows.data();
+  std::vector<rp::State> states(N);
+  for (size_t i = 0; i < N; ++i) {
+    const std::string err = rp::check_row(R + i * rp::kRowWidth);
+    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
+    states[i] = rp::from_row(R + i * rp::kRowWidth);
+  }
+  std::unique_ptr<int64_t[]> out(new int64_t[N * T > 0 ? N * T : 1]);
+  int64_t* O = out.get();
+  {
+    nb::gil_scoped_release release;
+    for (size_t i = 0; i < N; ++i)
+      for (size_t j = 0; j < T; ++j) {
+        if (!every_place) {
+          O[i * T + j] = rp::heuristic(self.p, goals[j]->g, states[i]);
+          continue;
+        }
+        int64_t best = INT64_MAX;
+        rp::State s = states[i];
+        for (int place = 0; place < rp::kPlaces && best > 0; ++place) {
+          s.robot = int8_t(place);
+          best = std::min(best, std::max<int64_t>(rp::heuristic(self.p, goals[j]->g, s), 0));
+        }
+        O[i * T + j] = best;
+      }
+  }
+  int64_t* data = out.release();
+  nb::capsule owner(data, [](void* q) noexcept { delete[] static_cast<int64_t*>(q); });
+  return nb::ndarray<nb::numpy, int64_t, nb::ndim<2>>(data, {N, T}, owner);
+}
+
 }  // namespace antplan_restaurant_binding
 
 using namespace antplan_restaurant_binding;
@@ -219,6 +261,9 @@ NB_MODULE(_restaurant, m) {
            "Optimal costs (weight 1; else a weighted A*'s) (states, goals) int64 (-1 unsolvable, -2 memory limit, -3 time\n"
            "limit; each search has its own limits); the GIL is released and the work is\n"
            "split over `threads` threads.")
+      .def("heuristics", &heuristics, "states"_a, "goals"_a, "every_place"_a = false,
+           "The heuristic of every (state, goal), (N, G) int64 (-1: a detected dead end); with\n"
+           "every_place, the least over the robot at every place of max(h, 0).")
       .def("heuristic", &heuristic, "state"_a, "goal"_a,
            "The search's admissible estimate of a state (-1: a detected dead end).");
 }

@@ -14,6 +14,7 @@ from antplan.domains import get_domain
 from antplan.domains.restaurant.tasks import Task
 from antplan.domains.restaurant.world import mix_counts
 from antplan.experiments import evaluate as ev
+from antplan.experiments.report import ordered
 from antplan.experiments.reproduce import SCALES, Scale, reproduce, scale_for
 
 REPORT_FILES = ("table.md", "table.csv", "summary.json", "cost_by_index.png", "example.png")
@@ -80,7 +81,7 @@ def test_reproduce_restaurant_smoke_end_to_end(tmp_path, capsys):
         assert (report / name).stat().st_size > 0, name
     assert json.loads((report / "summary.json").read_text()) == json.loads(json.dumps(summary))
     table = summary["table"]
-    assert [e["planner"] for e in table] == list(scale.policies)
+    assert [e["planner"] for e in table] == ordered(scale.policies)  # report order
     n_envs = scale.eval_envs[1] - scale.eval_envs[0]
     for e in table:
         envs = min(n_envs, scale.oracle_envs) if e["planner"].startswith("oracle") else n_envs

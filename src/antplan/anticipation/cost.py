@@ -75,14 +75,15 @@ def _row_sum(row: list[float], weights: list[float]) -> float:
 _GOALS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def task_goals(env: Env) -> list[Goal]:
-    """The goal of every task of ``env``'s distribution, in ``env.tasks`` order (built once per
-    environment: the exact V_AP asks for them at every call)."""
+def task_goals(env: Env) -> tuple[Goal, ...]:
+    """The goal of every task of ``env``'s distribution, in ``env.tasks`` order: one tuple per
+    environment, built once (the exact V_AP asks for them at every call; a planner may cache
+    what it compiles from it by identity)."""
     goals = _GOALS.get(env)
     if goals is None or len(goals) != len(env.tasks):
-        goals = [task.goal() for task, _ in env.tasks]
+        goals = tuple(task.goal() for task, _ in env.tasks)
         _GOALS[env] = goals
-    return list(goals)
+    return goals
 
 
 def task_costs(env: Env, states: Sequence[State], planner: Planner | None = None) -> np.ndarray:

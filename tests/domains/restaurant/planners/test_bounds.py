@@ -243,3 +243,22 @@ def test_learned_ap_costs_from_plan_ends_match_the_goal_costs(native, envs):
             b.cost,
             b.stats,
         )
+
+
+def test_batched_bounds_equal_one_heuristic_call_each(native, envs):
+    """lower_bounds, end_bounds and target_bounds (one C++ call each) against the per-pair
+    heuristic: max(h, 0), and for end_bounds the least over the robot at every place."""
+    env = envs[1]
+    states = met_states(env, native, 11, 24)
+    goals = [t.goal() for t, _ in env.tasks]
+    one = np.array([[max(native.heuristic(env, s, g), 0) for g in goals] for s in states])
+    assert np.array_equal(native.lower_bounds(env, states, goals), one)
+    free = [s for s in states if s.held == -1][:6]
+    ends = native.end_bounds(env, free, goals)
+    for row, t in zip(ends, free, strict=True):
+        placed = [dataclasses.replace(env.settle(t), robot=p) for p in range(m.N_PLACES)]
+        slow = [min(max(native.heuristic(env, s, g), 0) for s in placed) for g in goals]
+        assert row.tolist() == slow
+    start = states[0]
+    slow = [max(native.heuristic(env, start, env.state_goal(t)), 0) for t in free]
+    assert native.target_bounds(env, start, free).tolist() == slow

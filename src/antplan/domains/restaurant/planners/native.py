@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import replace
 
 import numpy as np
 
@@ -50,6 +49,7 @@ else:
 _PROBLEM_KEY = "native.problem"
 _GOALS_KEY = "native.goals"
 _EXACT_KEY = "native.exact_goals"
+_TUPLE_KEY = "native.goal_tuple"
 _MAX_CACHED_GOALS = 20_000
 
 # Step codes of the C++ planner (enum Op in native/restaurant.hpp) -> action tuples.
@@ -115,6 +115,18 @@ def compile_goal(env: Env, goal: Goal):
             raise AntplanError(f"goal {goal}: {exc}") from None
         _remember(goals, goal, handle)
     return handle
+
+
+def compile_goals(env: Env, goals: Sequence[Goal]) -> list:
+    """:func:`compile_goal` of each goal; a tuple's handles are kept by its identity (the
+    exact V_AP passes one tuple per environment, ``task_goals``, thousands of times)."""
+    if not isinstance(goals, tuple):
+        return [compile_goal(env, g) for g in goals]
+    held = env.memo.get(_TUPLE_KEY)
+    if held is None or held[0] is not goals:
+        held = (goals, [compile_goal(env, g) for g in goals])
+        env.memo[_TUPLE_KEY] = held
+    return held[1]
 
 
 def _remember(cache: dict, key, handle) -> None:
@@ -329,7 +341,7 @@ class NativePlanner:
     def cost_matrix(self, env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
         """Optimal costs ``(len(states), len(goals))`` int64, -1 where unsolvable."""
         prob = compile_env(env)
-        handles = [compile_goal(env, g) for g in goals]
+        handles = compile_goals(env, goals)
         rows = state_rows(env, list(states))
         try:
             out = prob.costs(rows, handles, self.threads, *self._limits)
@@ -347,23 +359,27 @@ class NativePlanner:
     def lower_bounds(self, env: Env, states: Sequence[State], goals: Sequence[Goal]) -> np.ndarray:
         """Admissible lower bounds of :meth:`cost_matrix`: ``(len(states), len(goals))`` int64.
 
-        The search's heuristic at each start state (no search; about 2 us per pair, so a
-        Python loop over the C++ call suffices). Where it detects a dead end (-1: the goal is
+        The search's heuristic at each start state (no search; about 2 us per pair, all in
+        one C++ call). Where it detects a dead end (-1: the goal is
         unsolvable, its cost infinite; ``cost_matrix`` says -1) the bound is 0: finite, below
         every cost, and the bound least likely to prune the state, so an exact V_AP of it
         still reports the unsolvable task as the unpruned oracle would.
         """
+        return self._heuristics(env, list(states), goals, False)
+
+    @staticmethod
+    def _heuristics(env: Env, states: list, goals: Sequence[Goal], every_place: bool):
+        """The C++ heuristics of every (state, goal), a dead end (-1) as 0; ``every_place``:
+        the least over the robot at every place."""
         prob = compile_env(env)
-        handles = [compile_goal(env, g) for g in goals]
-        states = list(states)
-        rows = state_rows(env, states).tolist()
-        out = np.zeros((len(rows), len(handles)), dtype=np.int64)
-        for i, row in enumerate(rows):
-            try:
-                out[i] = [prob.heuristic(row, h) for h in handles]
-            except (ValueError, TypeError) as exc:
-                env.check_state(states[i])  # the friendlier message, with object names
-                raise AntplanError(f"states[{i}]: {exc}") from None
+        handles = compile_goals(env, goals)
+        rows = state_rows(env, states)
+        try:
+            out = prob.heuristics(rows, handles, every_place)
+        except ValueError as exc:  # C++'s check of a row: the friendlier message, with names
+            for s in states:
+                env.check_state(s)
+            raise AntplanError(f"states: {exc}") from None
         np.maximum(out, 0, out=out)  # -1 (a detected dead end) -> 0, still a lower bound
         return out
 
@@ -371,16 +387,14 @@ class NativePlanner:
         """Admissible lower bounds ``(len(targets),)`` int64 of the optimal cost from
         ``state`` to each target as an exact goal (what :meth:`plan_ends` plans); a detected
         dead end gives 0, as in :meth:`lower_bounds`."""
-        prob = compile_env(env)
         env.check_state(state)
-        row = state_row(state)
-        out = np.zeros(len(targets), dtype=np.int64)
-        for i, target in enumerate(targets):
+        for target in targets:
             if not isinstance(target, State):
                 raise AntplanError(
                     f"targets: expected restaurant States, got {type(target).__name__}"
                 )
-            out[i] = prob.heuristic(row, compile_state_goal(env, target))
+        handles = [compile_state_goal(env, t) for t in targets]
+        out = compile_env(env).heuristics(state_rows(env, [state]), handles)[0]
         np.maximum(out, 0, out=out)
         return out
 
@@ -395,9 +409,8 @@ class NativePlanner:
         out = np.zeros((len(targets), len(goals)), dtype=np.int64)
         if not rows:
             return out
-        placed = [replace(env.settle(targets[i]), robot=p) for i in rows for p in range(m.N_PLACES)]
-        bounds = self.lower_bounds(env, placed, goals).reshape(len(rows), m.N_PLACES, -1)
-        out[rows] = bounds.min(axis=1)
+        settled = [env.settle(targets[i]) for i in rows]
+        out[rows] = self._heuristics(env, settled, goals, True)
         return out
 
     def plan_ends(
