@@ -461,8 +461,10 @@ class WeightedNativePlanner(NativePlanner):
         time_limit: float | None = None,
     ):
         super().__init__(threads, memory_limit_mb, time_limit)
-        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (
-            1.0 <= weight <= 100.0
+        if (
+            isinstance(weight, bool)
+            or not isinstance(weight, (int, float))
+            or not (1.0 <= weight <= 100.0)
         ):
             raise AntplanError(f"native option 'weight': expected 1 to 100, got {weight!r}")
         self.weight = float(weight)
