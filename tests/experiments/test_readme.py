@@ -73,8 +73,9 @@ def _smoke_run(folder: Path, domain: str | None = None, length: int = 4) -> Path
     )
     scale = {"name": "smoke", "eval_envs": [20000, 20002], "sequences": 3, "length": length}
     if domain is not None:
-        scale["domain"] = domain
+        scale |= {"domain": domain, "candidates": "followup:1", "ap_weight": 5.0}
     write_json_atomic(folder / "scale.json", scale)
+    write_json_atomic(folder / "model.config.json", {"epochs": 2, "hidden": 32})  # fields later
     quality = {
         "val": {
             "model": {"mae": 147.3, "spearman_within_env": 0.5},
@@ -138,6 +139,7 @@ def test_the_readme_block_states_the_record_s_figures(tmp_path):
     assert f"Preparation costs {prep['prep_cost_per_sequence']:.0f} per sequence" in text
     assert "2 evaluation environments x 3 sequences x 4 tasks" in text and "tasks 3-4" in text
     assert "validation MAE 147.3 against 123.3" in text
+    assert "of `alg1` by plan cost + 1 x V" in text
     assert "95% CI (environments)" in render_docs(record)
 
 
@@ -189,6 +191,12 @@ def test_the_restaurant_block_states_the_record_s_figures_and_the_follow_up(tmp_
     assert f"Follow-up figures: {summary['published_source']}." in text
     assert summary["published_source"].startswith("Talukder")
     assert "8 tasks" in text and "tasks 5-8" in text and "As in the paper" not in text
+    assert record["estimator"] == {"arch": "sage", "pool": "mean", "widths": None, "hidden": 32,
+                                   "edge_features": False}  # fmt: skip
+    assert (
+        "A.P. chooses among the candidates of `followup:1` by plan cost + 5 x V (`ap_weight`; "
+        "the oracles too); the estimator: SAGEConv (3 layers of width 32), mean pooling." in text
+    )
     docs = render_docs(record)
     assert docs.startswith("`antplan reproduce --domain restaurant --scale smoke`: ")
     assert "| Follow-up avg cost | Follow-up improvement |" in docs

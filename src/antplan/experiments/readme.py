@@ -41,8 +41,33 @@ def make_record(run: str | Path) -> dict[str, Any]:
         ("model_quality", "model.quality.json"),
     ):
         record[key] = read_json(run / name)
+    record["estimator"] = estimator_of(run)
     record["artifacts"] = artifacts(run)
     return record
+
+
+ESTIMATOR_FIELDS = {"arch": "sage", "pool": "mean", "widths": None, "hidden": 32,
+                    "edge_features": False}  # fmt: skip
+"""The architecture fields of a run's ``model.config.json`` a record keeps (with the values of
+a training record that predates them)."""
+
+
+def estimator_of(run: str | Path) -> dict[str, Any] | None:
+    """The architecture of a ``reproduce`` folder's model (None without its training record)."""
+    path = Path(run) / "model.config.json"
+    if not path.exists():
+        return None
+    cfg = read_json(path)
+    return {k: cfg.get(k, default) for k, default in ESTIMATOR_FIELDS.items()}
+
+
+def estimator_words(est: Mapping[str, Any]) -> str:
+    """``{"arch": "sage", "hidden": 32, ...}`` -> "3 SAGEConv layers of width 32, mean pooling"."""
+    name = {"sage": "SAGEConv", "transformer": "TransformerConv"}.get(est["arch"], est["arch"])
+    widths = est.get("widths")
+    shape = "-".join(str(w) for w in widths) if widths else f"3 layers of width {est['hidden']}"
+    out = f"{name} ({shape}), {est['pool']} pooling"
+    return out + (", edge features" if est.get("edge_features") else "")
 
 
 def artifacts(run: str | Path) -> dict[str, str]:
@@ -162,13 +187,21 @@ def _run_sentence(record: dict[str, Any]) -> str:
     n_eval = sc["eval_envs"][1] - sc["eval_envs"][0]
     domain = sc.get("domain")
     command = "antplan reproduce" + (f" --domain {domain}" if domain else "")
-    return (
+    out = (
         f"`{command} --scale {sc['name']}`: {_minutes(sum(t.values()))} in all "
         f"({stages}). Average cost per task over {n_eval} evaluation environments x "
         f"{sc['sequences']} sequences x {sc['length']} tasks, with environment-level 95 % "
         f"intervals (a two-stage bootstrap: environments, then sequences within each; "
         f"{N_BOOT:,} resamples); improvements are over myopic on the same sequences."
     )
+    est = record.get("estimator")
+    if est:
+        out += (
+            f" A.P. chooses among the candidates of `{sc.get('candidates', 'alg1')}` by plan "
+            f"cost + {sc.get('ap_weight', 1.0):g} x V (`ap_weight`; the oracles too); the "
+            f"estimator: {estimator_words(est)}."
+        )
+    return out
 
 
 def _prep_sentence(by: dict[str, dict], length: int, paper: bool = True) -> str:
