@@ -278,13 +278,9 @@ def _accepts(delta: float, u: float, temp: float) -> bool:
 
 
 def _proposals(env: Env, relocate: Callable, current: State, seeds: np.ndarray) -> list[State]:
-    """One proposal per step seed, each from ``current``, each a checked state of ``env``."""
-    out = []
-    for seed in seeds:
-        prop = relocate(current, np.random.default_rng(int(seed)))
-        env.check_state(prop)  # a proposal the simulator rejects is a domain bug: never accept
-        out.append(prop)
-    return out
+    """One proposal per step seed, each from ``current`` (``Generator(PCG64(seed))`` is
+    ``default_rng(seed)``'s stream, a third cheaper to make)."""
+    return [relocate(current, np.random.Generator(np.random.PCG64(int(s)))) for s in seeds]
 
 
 def _walk(
@@ -314,6 +310,7 @@ def _walk(
         moved = False
         for j, prop in enumerate(props):
             if _accepts(float(energy[j]) - value, float(uniforms[i]), float(temps[i])):
+                env.check_state(prop)  # a proposal the simulator rejects is a domain bug
                 moves += prop != current
                 current, value, moved = prop, float(energy[j]), True
                 accepted.append(prop)

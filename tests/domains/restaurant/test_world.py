@@ -708,3 +708,32 @@ def test_a_place_outside_the_containers_is_a_problem_naming_the_object(env):
 def test_a_robot_off_the_places_is_a_problem_giving_the_range(env):
     s = replace(env.initial_state, robot=m.N_PLACES)
     assert f"robot: expected a place index 0-{m.N_PLACES - 1}, got {m.N_PLACES}" in s.problems()
+
+
+def test_the_quick_validity_test_never_passes_an_invalid_state():
+    """State.plainly_valid (check_state's fast path) against problems(): on valid states it
+    says True, and on every perturbed one it says True only where problems() is empty."""
+    env = generate(3)
+    rng = np.random.default_rng(5)
+    fields = ("where", "robot", "held", "dirty", "water", "coffee", "machine_water", "fruit")
+    bad_values = (-2, -1, 0, 1, 12, 13, 14, 4095, 4096, True, 1.0, None, np.int64(2))
+    for s in env.sample_states(40):
+        assert s.plainly_valid() and not s.problems()
+        for _ in range(25):
+            name = fields[int(rng.integers(len(fields)))]
+            value = bad_values[int(rng.integers(len(bad_values)))]
+            if name == "where":
+                where = list(s.where)
+                where[int(rng.integers(len(where)))] = value
+                bad = replace(s, where=tuple(where))
+            else:
+                bad = replace(s, **{name: value})
+            try:
+                problems = bad.problems()
+            except TypeError:  # a value problems() cannot even compare
+                problems = ["type"]
+            if bad.plainly_valid():
+                assert not problems, (name, value)
+            elif problems:
+                with pytest.raises(AntplanError):
+                    env.check_state(bad)

@@ -57,9 +57,8 @@ _RESTAURANT_RUN = {
     "task_mix": "family",
     "prep_method": "anneal",
     "candidates": "followup:1",  # the follow-up's; Alg. 1's leave nothing to gain (docs)
-    "ap_weight": 5.0,  # the follow-up's cost + 5 V; the paper's weight 1 stays as @w1 rows
-    "policies": ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep",
-                 "ap@w1", "prep-ap@w1"),
+    "ap_weight": 5.0,  # the follow-up's cost + 5 V; the paper's weight 1 stays as ap@w1
+    "policies": ("myopic", "ap", "prep-myopic", "prep-ap", "oracle-ap", "oracle-prep", "ap@w1"),
 }  # fmt: skip
 REPRODUCE_SCALES = {
     "smoke": {
@@ -87,7 +86,8 @@ REPRODUCE_SCALES = {
 """``antplan reproduce --domain restaurant`` sizes (overrides of
 ``antplan.experiments.reproduce.Scale``): the follow-up's 20 training maps x 500 states, its
 40-task sequences with the family mix, its candidates (``followup:1``), its weight (cost + 5 V,
-the oracles too; the paper's weight 1 as the ``ap@w1`` and ``prep-ap@w1`` rows) and 5000
+the oracles too; the paper's weight 1 as the ``ap@w1`` row: ``prep-ap@w1`` is left to
+``--policies``, since after annealing the weight changes little and it costs a minute) and 5000
 annealing steps at paper scale."""
 PUBLISHED = {
     "label": "Follow-up",

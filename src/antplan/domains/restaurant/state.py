@@ -35,6 +35,23 @@ class State:
     fruit: bool = False
     """The apple sliced into the bowl (transient)."""
 
+    def plainly_valid(self) -> bool:
+        """True only for a valid state of plain ints and bools (``problems()`` empty): the
+        quick test of hot paths; False means "look closer", not "invalid"."""
+        w, held = self.where, self.held
+        if type(w) is not tuple or len(w) != m.N_OBJECTS or set(map(type, w)) != {int}:
+            return False
+        ints = (self.robot, held, self.dirty, self.water, self.coffee)
+        flags = (self.machine_water, self.sandwich, self.fruit)
+        if set(map(type, ints)) != {int} or set(map(type, flags)) != {bool}:
+            return False
+        if min(w) < -1 or max(w) >= m.N_CONTAINERS or not 0 <= self.robot < m.N_PLACES:
+            return False
+        if w.count(-1) != (held >= 0) or (held >= 0 and (held >= m.N_OBJECTS or w[held] != -1)):
+            return False
+        masks = ((self.dirty, m.WASHABLE), (self.water, m.FILLABLE), (self.coffee, m.DRINKWARE))
+        return all(x >= 0 and not x & ~a for x, a in masks) and not self.water & self.coffee
+
     def problems(self) -> list[str]:
         """What makes this state invalid (empty list: valid); messages name the field."""
         out = []

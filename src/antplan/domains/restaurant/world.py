@@ -266,6 +266,8 @@ class Env:
     # -- states -----------------------------------------------------------------------------
     def check_state(self, state: State) -> None:
         """Raise :class:`AntplanError` unless ``state`` is a valid state (one line)."""
+        if type(state) is State and state.plainly_valid():
+            return
         if not isinstance(state, State):
             raise AntplanError(f"state: expected a restaurant State, got {type(state).__name__}")
         if not isinstance(state.where, tuple) or not all(_int(c) for c in state.where):
