@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from antplan.core.errors import AntplanError
-from antplan.core.io import write_json_atomic, write_text_atomic
+from antplan.core.io import file_sha256, write_json_atomic, write_text_atomic
 from antplan.domains.restaurant.planners.native import WeightedNativePlanner
 from antplan.experiments.evaluate import ExperimentConfig, load_config, load_rows, run_evaluation
 from antplan.experiments.report import Resampled, percentile_interval, sequences
@@ -51,13 +51,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--envs", type=int, default=8, help="maps per arm (default: 8)")
     p.add_argument("--sequences", type=int, default=10, help="sequences per map (default: 10)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument(
+        "--other-model",
+        default=None,
+        metavar="MODEL.pt",
+        help="also run A.P. with this checkpoint on the held-out sequences (e.g. the follow-up's "
+        "TransformerConv) and compare it with the run's model, paired",
+    )
     return p
 
 
-def _arm(base: ExperimentConfig, run: Path, start: int, n: int, seqs: int, backend: str):
+def _arm(base: ExperimentConfig, model: str, start: int, n: int, seqs: int, backend: str):
     return ExperimentConfig(
         envs=(start, start + n), sequences=seqs, length=base.length, policies=("myopic", "ap"),
-        model=str(run / "model.pt"), model_sha256=base.model_sha256, seed=base.seed,
+        model=model, model_sha256=file_sha256(model), seed=base.seed,
         backend=backend, world=base.world, domain=base.domain, candidates=base.candidates,
         task_mix=base.task_mix, ap_weight=base.ap_weight, accept=base.accept,
     )  # fmt: skip
@@ -79,10 +86,14 @@ def _env_replicates(r: Resampled, f) -> np.ndarray:
     return f(lambda p, q: r.env_boot[..., r.index[(p, q)]])
 
 
-def _measure(out: Path, run: Path, wastar: float) -> dict:
+def _measure(out: Path, run: Path, wastar: float, other: bool) -> dict:
     held, train, weighted = _sums(out / "held"), _sums(out / "train"), _sums(out / "weighted", "~w")
     keys = sorted(held["myopic"])
-    both = Resampled({**held, **weighted}, keys, ["myopic", "ap", "myopic~w", "ap~w"])
+    names = ["myopic", "ap", "myopic~w", "ap~w"]
+    if other:
+        weighted |= {"ap~o": _sums(out / "other")["ap"]}
+        names.append("ap~o")
+    both = Resampled({**held, **weighted}, keys, names)
     rt = Resampled(train, sorted(train["myopic"]), ["myopic", "ap"])
     gain = _gain(both, "myopic", "ap")
     diff = _env_replicates(rt, _gain(rt, "myopic", "ap")) - _env_replicates(both, gain)
@@ -91,7 +102,13 @@ def _measure(out: Path, run: Path, wastar: float) -> dict:
     full = _sums(run / "results")
     fkeys = sorted(full["prep-ap"])
     rp = Resampled(full, fkeys, ["myopic", "prep-ap"])
-    return {
+    extra = {}
+    if other:
+        extra["other_model"] = {
+            "ap_gain": both.stat(_gain(both, "myopic", "ap~o")),
+            "gain_over_the_run_s_ap": both.stat(_gain(both, "ap", "ap~o")),
+        }
+    return extra | {
         "maps": {"train": rt.environments, "held_out": both.environments},
         "sequences_per_map": len(keys) // both.environments,
         "training_vs_held_out": {
@@ -115,8 +132,8 @@ def _measure(out: Path, run: Path, wastar: float) -> dict:
     }
 
 
-def _cell(s: dict) -> str:
-    return f"{s['point']:.1f} % [{s['lo']:.1f}, {s['hi']:.1f}]"
+def _cell(s: dict, unit: str = " %") -> str:
+    return f"{s['point']:.1f}{unit} [{s['lo']:.1f}, {s['hi']:.1f}]"
 
 
 def markdown(m: dict) -> str:
@@ -126,7 +143,7 @@ def markdown(m: dict) -> str:
     rows = [
         ("A.P. gain over myopic, training maps", tv["ap_gain_training_maps"]),
         ("A.P. gain over myopic, held-out maps", tv["ap_gain_held_out_maps"]),
-        ("difference (training - held-out), points", tv["difference"]),
+        ("difference (training - held-out), in points", tv["difference"]),
         (f"optimal myopic below weighted-A* (w {w}) myopic", sm["myopic_excess_over_optimal"]),
         (f"A.P. on weighted A* (w {w}) over its myopic", sm["ap_gain_over_satisficing_myopic"]),
         (f"A.P. on weighted A* (w {w}) over the optimal myopic",
@@ -139,7 +156,15 @@ def markdown(m: dict) -> str:
         f"(preparation: the run's {pr['maps']} maps x {pr['sequences'] // pr['maps']} sequences); "
         "95 % environment-level intervals\n\n| Comparison | Figure |\n|---|---:|\n"
     )
-    return head + "".join(f"| {name} | {_cell(s)} |\n" for name, s in rows)
+    if "other_model" in m:
+        o = m["other_model"]
+        rows += [
+            ("A.P. with the other model, over myopic (held-out maps)", o["ap_gain"]),
+            ("the other model's A.P. below the run's model's A.P.", o["gain_over_the_run_s_ap"]),
+        ]
+    return head + "".join(
+        f"| {name} | {_cell(s, ' points' if 'points' in name else ' %')} |\n" for name, s in rows
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -149,16 +174,18 @@ def main(argv: list[str] | None = None) -> int:
         base = load_config(run / "results")
         if base.domain != "restaurant":
             raise AntplanError(f"{run}: a {base.domain} run; expected a restaurant reproduce run")
-        n, k = args.envs, args.sequences
+        n, k, model = args.envs, args.sequences, str(run / "model.pt")
         arms = {
-            "held": _arm(base, run, HELD_SEED, n, k, "native"),
-            "train": _arm(base, run, TRAIN_SEED, n, k, "native"),
-            "weighted": _arm(base, run, HELD_SEED, n, k, "weighted"),
+            "held": _arm(base, model, HELD_SEED, n, k, "native"),
+            "train": _arm(base, model, TRAIN_SEED, n, k, "native"),
+            "weighted": _arm(base, model, HELD_SEED, n, k, "weighted"),
         }
+        if args.other_model:
+            arms["other"] = _arm(base, args.other_model, HELD_SEED, n, k, "native")
         for name, cfg in arms.items():
             print(f"protocol: {name}", file=sys.stderr, flush=True)
             run_evaluation(cfg, out / name, workers=args.workers)
-        m = _measure(out, run, WeightedNativePlanner().weight)
+        m = _measure(out, run, WeightedNativePlanner().weight, bool(args.other_model))
         write_json_atomic(out / "protocol.json", m)
         write_text_atomic(out / "protocol.md", markdown(m))
         print(markdown(m))
