@@ -108,6 +108,21 @@ rp::Limits checked_limits(int64_t memory_limit_mb, double time_limit, double wei
   return lim;
 }
 
+//! The states of a (N, 20) row matrix, each checked (the first bad one named).
+std::vector<rp::State> checked_rows(const I32Mat& rows) {
+  if (rows.shape(1) != size_t(rp::kRowWidth))
+    throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
+                                " columns, got " + std::to_string(rows.shape(1)));
+  const int32_t* R = rows.data();
+  std::vector<rp::State> states(rows.shape(0));
+  for (size_t i = 0; i < states.size(); ++i) {
+    const std::string err = rp::check_row(R + i * rp::kRowWidth);
+    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
+    states[i] = rp::from_row(R + i * rp::kRowWidth);
+  }
+  return states;
+}
+
 nb::tuple solve(const RestaurantPyProblem& self, std::vector<int32_t> row, const RestaurantPyGoal* goal,
                 bool want_plan, int64_t memory_limit_mb, double time_limit, double weight) {
   check_goal_owner(self, goal);
@@ -125,20 +140,11 @@ nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> costs(const RestaurantPyProblem& se
                                                    std::vector<const RestaurantPyGoal*> goals, int threads,
                                                    int64_t memory_limit_mb, double time_limit,
                                                    double weight) {
-  const size_t N = rows.shape(0), T = goals.size();
-  if (rows.shape(1) != size_t(rp::kRowWidth))
-    throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
-                                " columns, got " + std::to_string(rows.shape(1)));
   if (threads < 1 || threads > 1024) throw std::invalid_argument("threads must be in [1, 1024]");
   const rp::Limits lim = checked_limits(memory_limit_mb, time_limit, weight);
   for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
-  const int32_t* R = rows.data();
-  std::vector<rp::State> states(N);
-  for (size_t i = 0; i < N; ++i) {
-    const std::string err = rp::check_row(R + i * rp::kRowWidth);
-    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
-    states[i] = rp::from_row(R + i * rp::kRowWidth);
-  }
+  const std::vector<rp::State> states = checked_rows(rows);
+  const size_t N = states.size(), T = goals.size();
   std::unique_ptr<int64_t[]> out(new int64_t[N * T > 0 ? N * T : 1]);
   int64_t* O = out.get();
   std::string error;
@@ -183,18 +189,9 @@ int64_t heuristic(const RestaurantPyProblem& self, std::vector<int32_t> row, con
 nb::ndarray<nb::numpy, int64_t, nb::ndim<2>> heuristics(const RestaurantPyProblem& self, I32Mat rows,
                                                         std::vector<const RestaurantPyGoal*> goals,
                                                         bool every_place) {
-  const size_t N = rows.shape(0), T = goals.size();
-  if (rows.shape(1) != size_t(rp::kRowWidth))
-    throw std::invalid_argument("states: expected " + std::to_string(rp::kRowWidth) +
-                                " columns, got " + std::to_string(rows.shape(1)));
   for (const RestaurantPyGoal* g : goals) check_goal_owner(self, g);
-  const int32_t* R = rows.data();
-  std::vector<rp::State> states(N);
-  for (size_t i = 0; i < N; ++i) {
-    const std::string err = rp::check_row(R + i * rp::kRowWidth);
-    if (!err.empty()) throw std::invalid_argument("state " + std::to_string(i) + ": " + err);
-    states[i] = rp::from_row(R + i * rp::kRowWidth);
-  }
+  const std::vector<rp::State> states = checked_rows(rows);
+  const size_t N = states.size(), T = goals.size();
   std::unique_ptr<int64_t[]> out(new int64_t[N * T > 0 ? N * T : 1]);
   int64_t* O = out.get();
   {

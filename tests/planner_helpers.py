@@ -80,3 +80,18 @@ def walk(env, state, rng: np.random.Generator, steps: int):
         pool = other if other and rng.random() < 0.75 else acts
         state = env.apply(state, pool[int(rng.integers(len(pool)))])[0]
     return state
+
+
+class PlanCounting:
+    """The native planner, counting the candidates ``plan_ends`` plans."""
+
+    def __init__(self, inner):
+        self.inner, self.name, self.planned = inner, inner.name, 0
+        self.capabilities = inner.capabilities
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def plan_ends(self, env, state, targets):
+        self.planned += len(targets)
+        return self.inner.plan_ends(env, state, targets)

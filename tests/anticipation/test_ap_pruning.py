@@ -14,24 +14,9 @@ from antplan.domains.restaurant import model as m
 from antplan.domains.restaurant.state import State
 from antplan.planning import get_planner
 from markers import requires_native
-from planner_helpers import Plain, walk
+from planner_helpers import Plain, PlanCounting, walk
 
 DOMAIN = get_domain("restaurant")
-
-
-class Counting:
-    """The native planner, counting the candidates ``plan_ends`` plans."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.planned = inner, inner.name, 0
-        self.capabilities = inner.capabilities
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-    def plan_ends(self, env, state, targets):
-        self.planned += len(targets)
-        return self.inner.plan_ends(env, state, targets)
 
 
 def learned(env, states):
@@ -56,7 +41,7 @@ def _decisions(env, rng, n):
 def test_pruned_choice_equals_planning_every_candidate(generator, weight):
     native = get_planner("native", domain="restaurant")
     rng = np.random.default_rng(3)
-    counted = Counting(native)
+    counted = PlanCounting(native)
     fast = Anticipatory(learned, counted, generator=generator, weight=weight, max_candidates=800)
     slow = Anticipatory(learned, Plain(native), generator=generator, weight=weight,
                         max_candidates=800)  # fmt: skip
@@ -71,7 +56,7 @@ def test_pruned_choice_equals_planning_every_candidate(generator, weight):
     assert total > 1000 and counted.planned < total / 4  # most candidates never planned
 
 
-class Limited(Counting):
+class Limited(PlanCounting):
     """``plan_ends`` reaches a resource limit on the first candidate it plans."""
 
     def plan_ends(self, env, state, targets):
@@ -112,7 +97,7 @@ def test_pruned_oracle_equals_planning_and_scoring_every_candidate(weight):
     tens of seconds on either world's map: minutes for this test; issue 24, item 1.)"""
     native = get_planner("native", domain="restaurant")
     rng = np.random.default_rng(5)
-    counted = Counting(native)
+    counted = PlanCounting(native)
     fast = Anticipatory(exact_estimator(native), counted, exact_ends=True, weight=weight,
                         max_candidates=300)  # fmt: skip
     slow = Anticipatory(exact_estimator(Plain(native)), Plain(native), exact_ends=True,

@@ -12,24 +12,9 @@ from antplan.domains import get_domain
 from antplan.planning import get_planner
 from antplan.planning.simulate import simulate
 from markers import requires_native
-from planner_helpers import Plain
+from planner_helpers import Plain, PlanCounting
 
 DOMAIN = get_domain("blockworld")
-
-
-class Counting:
-    """The native planner, counting the candidates ``plan_ends`` plans."""
-
-    def __init__(self, inner):
-        self.inner, self.name, self.planned = inner, inner.name, 0
-        self.capabilities = inner.capabilities
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-    def plan_ends(self, env, state, targets):
-        self.planned += len(targets)
-        return self.inner.plan_ends(env, state, targets)
 
 
 def learned(env, states):
@@ -47,7 +32,7 @@ def _decisions(env, rng, n):
 @pytest.mark.parametrize("exact, weight", [(False, 1.0), (False, 5.0), (True, 1.0), (True, 5.0)])
 def test_pruned_choice_equals_planning_every_candidate(exact, weight):
     native = get_planner("native", domain="blockworld")
-    counted = Counting(native)
+    counted = PlanCounting(native)
     est_fast = exact_estimator(native) if exact else learned
     est_slow = exact_estimator(Plain(native)) if exact else learned
     fast = Anticipatory(est_fast, counted, exact_ends=exact, weight=weight, prune_from=3)
