@@ -263,3 +263,23 @@ def test_the_check_command_exits_1_naming_what_differs(tmp_path):
     assert bad.returncode == 1
     assert "differs: summary.table[myopic].avg_cost: -1.0 -> " in bad.stdout
     assert "1 figure differs" in bad.stdout
+
+
+def test_the_results_digest_ignores_the_timing_columns_only(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from antplan.experiments.readme import untimed_rows_digest
+
+    def shard(name, cost, seconds):
+        path = tmp_path / name
+        path.parent.mkdir()
+        columns = {"planner": ["ap", "myopic"], "cost": pa.array(cost, pa.int64())}
+        columns |= {"seconds": pa.array(seconds), "prep_seconds": pa.array([0.0, 0.5])}
+        pq.write_table(pa.table(columns), path)
+        return path
+
+    a = untimed_rows_digest([shard("a/env-1.parquet", [10, 12], [0.1, 0.2])])
+    b = untimed_rows_digest([shard("b/env-1.parquet", [10, 12], [9.0, 7.0])])
+    c = untimed_rows_digest([shard("c/env-1.parquet", [10, 13], [0.1, 0.2])])
+    assert a == b != c

@@ -71,10 +71,11 @@ def estimator_words(est: Mapping[str, Any]) -> str:
 
 
 def artifacts(run: str | Path) -> dict[str, str]:
-    """SHA-256 digests of a ``reproduce`` folder's products: each data set and the results
-    (over their shards' certified checksums, in order), the model file and Table I's CSV, so
-    that two runs can be compared byte for byte (:func:`compare_records`); what a folder lacks
-    is left out."""
+    """SHA-256 digests of a ``reproduce`` folder's products: each data set (over its shards'
+    certified checksums, in order), the model file and the results' rows without their
+    timing columns (:func:`untimed_rows_digest`), so that two runs can be compared byte for
+    byte (:func:`compare_records`); what a folder lacks is left out. Table I itself is
+    compared figure by figure (its CSV holds the time per task)."""
     import hashlib
 
     from antplan.anticipation.labels import dataset_checksums
@@ -93,12 +94,39 @@ def artifacts(run: str | Path) -> dict[str, str]:
     for name in ("data/train", "data/test"):
         if (run / name).is_dir():
             out[name] = over(dataset_checksums(run / name))
-    for name in ("model.pt", "report/table.csv"):
-        if (run / name).is_file():
-            out[name] = file_sha256(run / name)
+    if (run / "model.pt").is_file():
+        out["model.pt"] = file_sha256(run / "model.pt")
     if (run / "results").is_dir():
-        out["results"] = over((p, file_sha256(p)) for p in result_shards(run / "results"))
+        out["results"] = untimed_rows_digest(result_shards(run / "results"))
     return out
+
+
+TIMING_COLUMNS = ("seconds", "prep_seconds")
+"""Result columns that measure time: left out of the results' digest."""
+
+
+def untimed_rows_digest(shards) -> str:
+    """SHA-256 over every result shard's columns but :data:`TIMING_COLUMNS`, shard by shard
+    in order (name, column names, then each column's values as bytes)."""
+    import hashlib
+
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    h = hashlib.sha256()
+    for path in shards:
+        table = pq.read_table(path)
+        h.update(f"{Path(path).name}\n".encode())
+        for name in table.column_names:
+            if name in TIMING_COLUMNS:
+                continue
+            col = table.column(name)
+            h.update(f"{name}\n".encode())
+            if col.type == "string":
+                h.update("\0".join(col.to_pylist()).encode())
+            else:
+                h.update(np.ascontiguousarray(col.to_numpy(zero_copy_only=False)).tobytes())
+    return h.hexdigest()
 
 
 _UNTIMED = ("seconds", "timings")
