@@ -11,7 +11,7 @@ from P(tau).
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -146,6 +146,27 @@ def draw_sequence(env: Env, rng: np.random.Generator, n: int, mix: str = "ptau")
     return np.asarray(drawn, dtype=np.int64)
 
 
+TASK_CHUNKS = (6, 6)
+"""Sizes of the first chunks of tasks (the rest form the last) in which :meth:`ExactVAP.row_until`
+plans a state's task costs, the likeliest tasks first: on the restaurant's weight-5 oracle,
+candidates are dropped after 6 or 12 of 41 tasks, 28 % of the searches of planning them all."""
+
+_CHUNKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def task_chunks(env: Env) -> tuple[tuple[np.ndarray, tuple[Goal, ...]], ...]:
+    """``env``'s tasks in :data:`TASK_CHUNKS`, likeliest first (ties in task order): per chunk
+    the task indices and their goals (one tuple per chunk and environment, built once)."""
+    chunks = _CHUNKS.get(env)
+    if chunks is None or sum(len(i) for i, _ in chunks) != len(env.tasks):
+        goals, order = task_goals(env), np.argsort(-task_probabilities(env), kind="stable")
+        cuts = np.cumsum(TASK_CHUNKS)
+        parts = [part for part in np.split(order, cuts[cuts < len(order)]) if len(part)]
+        chunks = tuple((part, tuple(goals[j] for j in part)) for part in parts)
+        _CHUNKS[env] = chunks
+    return chunks
+
+
 MEMO_STATES = 100_000
 """Most states whose exact task costs :class:`ExactVAP` keeps per environment (then it starts
 over): about 20-33 MB of int64 rows."""
@@ -168,12 +189,16 @@ class ExactVAP:
         self.memo_states = memo_states
         self._memo: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-    def rows(self, env: Env, states: Sequence[State]) -> np.ndarray:
-        """V*_tau(s) of every state and task: int64 (N, T), as :func:`task_costs`."""
-        states = list(states)
+    def _env_memo(self, env: Env) -> dict:
         memo = self._memo.get(env)
         if memo is None or len(memo) > self.memo_states:
             memo = self._memo[env] = {}
+        return memo
+
+    def rows(self, env: Env, states: Sequence[State]) -> np.ndarray:
+        """V*_tau(s) of every state and task: int64 (N, T), as :func:`task_costs`."""
+        states = list(states)
+        memo = self._env_memo(env)
         todo = list(dict.fromkeys(s for s in states if s not in memo))
         if todo:
             for s, row in zip(todo, task_costs(env, todo, self.planner), strict=True):
@@ -181,6 +206,38 @@ class ExactVAP:
         if not states:
             return np.zeros((0, len(env.tasks)), dtype=np.int64)
         return np.stack([memo[s] for s in states])
+
+    def row_until(
+        self, env: Env, state: State, lower: np.ndarray, over: Callable[[np.ndarray], bool]
+    ) -> tuple[np.ndarray, bool]:
+        """(row, complete): ``state``'s task costs planned chunk by chunk (:func:`task_chunks`),
+        ``lower`` (a lower bound of each) where not planned yet; it stops early, incomplete,
+        once ``over(row)``, where ``over`` holds of a row if it holds of every row above it
+        (so of the exact one too: the caller may then drop the state). A complete row is the
+        one :meth:`rows` gives, and is kept as it keeps its rows."""
+        memo = self._env_memo(env)
+        if state in memo:
+            return memo[state], True
+        planner = self.planner
+        if planner is None:
+            from antplan.planning import get_planner
+
+            planner = get_planner(domain=env.domain)
+        row = np.array(lower, dtype=np.int64)
+        chunks = task_chunks(env)
+        for k, (idx, goals) in enumerate(chunks):
+            part = cost_matrix(planner, env, [state], goals)
+            bad = np.flatnonzero(part[0] < 0)
+            if len(bad):
+                task = env.tasks[int(idx[bad[0]])][0]
+                raise AntplanError(
+                    f"environment {env.seed}: task '{task}' is unsolvable from a state"
+                )
+            row[idx] = part[0]
+            if k < len(chunks) - 1 and over(row):
+                return row, False
+        memo[state] = row
+        return row, True
 
     def __call__(self, env: Env, states: Sequence[State]) -> np.ndarray:
         return expected_cost(env, self.rows(env, states))

@@ -312,9 +312,16 @@ def _pruned_oracle(
     def total(i: int, cost: int, end: State, best: float) -> float | None:
         plans[i], settled = (cost, None, end), env.settle(end)
         matrix[i] = vplanner.lower_bounds(env, [settled], goals)[0]
-        if cost + weight * expected_cost(env, matrix[i : i + 1])[0] > best + _slack(best):
+        limit = best + _slack(best)
+
+        def over(row: np.ndarray) -> bool:
+            return cost + weight * expected_cost(env, row[None])[0] > limit
+
+        if over(matrix[i]):
             return None  # bounded at its actual end: no exact V_AP needed
-        matrix[i] = estimator.rows(env, [settled])[0]
+        matrix[i], complete = estimator.row_until(env, settled, matrix[i], over)
+        if not complete:
+            return None  # bounded by the tasks planned so far (lower bounds for the rest)
         value = expected_cost(env, matrix[i : i + 1])[0]
         if accept == "below-myopic" and not value < v0:
             return None  # not acceptable: it can never be chosen, nor bound the others

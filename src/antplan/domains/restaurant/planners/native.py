@@ -49,7 +49,8 @@ else:
 _PROBLEM_KEY = "native.problem"
 _GOALS_KEY = "native.goals"
 _EXACT_KEY = "native.exact_goals"
-_TUPLE_KEY = "native.goal_tuple"
+_TUPLE_KEY = "native.goal_tuples"
+_TUPLES_KEPT = 16
 _MAX_CACHED_GOALS = 20_000
 
 # Step codes of the C++ planner (enum Op in native/restaurant.hpp) -> action tuples.
@@ -119,14 +120,17 @@ def compile_goal(env: Env, goal: Goal):
 
 def compile_goals(env: Env, goals: Sequence[Goal]) -> list:
     """:func:`compile_goal` of each goal; a tuple's handles are kept by its identity (the
-    exact V_AP passes one tuple per environment, ``task_goals``, thousands of times)."""
+    exact V_AP passes a few tuples per environment, ``task_goals`` and ``task_chunks``,
+    thousands of times), the last :data:`_TUPLES_KEPT` of them."""
     if not isinstance(goals, tuple):
         return [compile_goal(env, g) for g in goals]
-    held = env.memo.get(_TUPLE_KEY)
-    if held is None or held[0] is not goals:
-        held = (goals, [compile_goal(env, g) for g in goals])
-        env.memo[_TUPLE_KEY] = held
-    return held[1]
+    held = env.memo.setdefault(_TUPLE_KEY, {})
+    entry = held.get(id(goals))
+    if entry is None or entry[0] is not goals:
+        if len(held) >= _TUPLES_KEPT:
+            held.clear()
+        entry = held[id(goals)] = (goals, [compile_goal(env, g) for g in goals])
+    return entry[1]
 
 
 def _remember(cache: dict, key, handle) -> None:
