@@ -47,15 +47,19 @@ def expected_cost(env: Env, costs: np.ndarray) -> np.ndarray:
     which may change it with the batch's shape or the CPU. Native code that computes V_AP must
     sum in this order too.
     """
-    c = np.asarray(costs, dtype=np.float64)
-    probs = task_probabilities(env)
-    if c.ndim != 2 or c.shape[1] != len(probs):
+    weights = [float(p) for _, p in env.tasks]
+    if not weights:
+        raise AntplanError(f"environment {env.seed}: has no task distribution")
+    c = costs if isinstance(costs, np.ndarray) else np.asarray(costs, dtype=np.float64)
+    if c.ndim != 2 or c.shape[1] != len(weights):
         raise AntplanError(
-            f"environment {env.seed}: expected task costs of shape (N, {len(probs)}), got {c.shape}"
+            f"environment {env.seed}: expected task costs of shape (N, {len(weights)}), got "
+            f"{c.shape}"
         )
-    weights = probs.tolist()
     if c.shape[0] <= _FEW_ROWS:  # the same IEEE operations on Python floats: no array overhead
-        return np.array([_row_sum(row, weights) for row in c.tolist()], dtype=np.float64)
+        rows = c.astype(np.float64).tolist()
+        return np.array([_row_sum(row, weights) for row in rows], dtype=np.float64)
+    c = c.astype(np.float64, copy=False)
     out = np.zeros(c.shape[0], dtype=np.float64)
     for j, p in enumerate(weights):
         out += c[:, j] * p

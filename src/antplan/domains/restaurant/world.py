@@ -435,7 +435,9 @@ class Env:
         c = room[int(rng.integers(len(room)))]
         where = state.where[:o] + (c,) + state.where[o + 1 :]
         water = state.water | (1 << o if _has(m.JARS, o) else 0)
-        return replace(state, where=where, robot=c, water=water)
+        s = state  # the fields in order (dataclasses.replace costs a third of a proposal)
+        return State(where, c, s.held, s.dirty, water, s.coffee, s.machine_water, s.sandwich,
+                     s.fruit)  # fmt: skip
 
     def stepping_stones(self, start: State, target: State, size: int) -> list[State]:
         """States from ``start`` to ``target`` (last; robot aside) that each change at most
