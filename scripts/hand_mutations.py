@@ -92,8 +92,8 @@ MUTATIONS = [
     HandMutation(
         "8. V_AP as a plain mean instead of weighted by P(tau)",
         "anticipation/cost.py",
-        "weights = probs.tolist()",
-        "weights = [1.0 / len(probs)] * len(probs)",
+        "weights = [float(p) for _, p in env.tasks]",
+        "weights = [1.0 / len(env.tasks)] * len(env.tasks)",
         "tests/anticipation/test_cost_weights.py",
     ),
 ]

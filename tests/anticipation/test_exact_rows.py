@@ -37,3 +37,16 @@ def test_a_complete_row_is_rows_own_and_an_early_stop_is_a_bound():
         assert s not in fresh._env_memo(env)  # an incomplete row is never kept
         again, complete = fresh.row_until(env, s, lower, lambda r: False)
         assert complete and np.array_equal(again, want)
+
+
+def test_row_value_has_expected_cost_s_bits():
+    from antplan.anticipation.cost import expected_cost, row_value
+
+    env = DOMAIN.generate(20002, DOMAIN.default_config())
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        row = rng.integers(0, 10**7, size=len(env.tasks)).astype(np.int64)
+        assert row_value(env, row) == expected_cost(env, row[None])[0]
+        assert (
+            row_value(env, row).hex() == float(expected_cost(env, row[None].astype(float))[0]).hex()
+        )

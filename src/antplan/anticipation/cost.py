@@ -47,9 +47,7 @@ def expected_cost(env: Env, costs: np.ndarray) -> np.ndarray:
     which may change it with the batch's shape or the CPU. Native code that computes V_AP must
     sum in this order too.
     """
-    weights = [float(p) for _, p in env.tasks]
-    if not weights:
-        raise AntplanError(f"environment {env.seed}: has no task distribution")
+    weights = task_weights(env)
     c = costs if isinstance(costs, np.ndarray) else np.asarray(costs, dtype=np.float64)
     if c.ndim != 2 or c.shape[1] != len(weights):
         raise AntplanError(
@@ -67,6 +65,24 @@ def expected_cost(env: Env, costs: np.ndarray) -> np.ndarray:
 
 
 _FEW_ROWS = 4
+_WEIGHTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def task_weights(env: Env) -> list[float]:
+    """P(tau) as a list of Python floats, in ``env.tasks`` order (built once per environment;
+    what :func:`expected_cost` and :func:`row_value` multiply by)."""
+    weights = _WEIGHTS.get(env)
+    if weights is None or len(weights) != len(env.tasks):
+        weights = [float(p) for _, p in env.tasks]
+        if not weights:
+            raise AntplanError(f"environment {env.seed}: has no task distribution")
+        _WEIGHTS[env] = weights
+    return weights
+
+
+def row_value(env: Env, row: np.ndarray) -> float:
+    """:func:`expected_cost` of one row of task costs (the same bits), without the arrays."""
+    return _row_sum(row.tolist(), task_weights(env))
 
 
 def _row_sum(row: list[float], weights: list[float]) -> float:

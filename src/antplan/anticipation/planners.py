@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from antplan.anticipation.cost import ExactVAP, expected_cost, task_goals
+from antplan.anticipation.cost import ExactVAP, expected_cost, row_value, task_goals
 from antplan.core.candidates import ALG1, parse_generator
 from antplan.core.domain import Env, State, Task
 from antplan.core.errors import AntplanError
@@ -315,7 +315,7 @@ def _pruned_oracle(
         limit = best + _slack(best)
 
         def over(row: np.ndarray) -> bool:
-            return cost + weight * expected_cost(env, row[None])[0] > limit
+            return cost + weight * row_value(env, row) > limit
 
         if over(matrix[i]):
             return None  # bounded at its actual end: no exact V_AP needed

@@ -50,6 +50,7 @@ _PROBLEM_KEY = "native.problem"
 _GOALS_KEY = "native.goals"
 _EXACT_KEY = "native.exact_goals"
 _TUPLE_KEY = "native.goal_tuples"
+_ROWS_KEY = "native.rows"
 _TUPLES_KEPT = 16
 _MAX_CACHED_GOALS = 20_000
 
@@ -156,7 +157,21 @@ def state_row(state: State) -> list[int]:
 
 
 def state_rows(env: Env, states: Sequence[State]) -> np.ndarray:
-    """``(N, 20)`` int32 rows of checked states."""
+    """``(N, 20)`` int32 rows of checked states (one state's row kept per state: the exact
+    V_AP asks for the same one several times, its bounds, then its tasks in chunks)."""
+    if len(states) == 1 and type(states[0]) is State:
+        cache = env.memo.setdefault(_ROWS_KEY, {})
+        row = cache.get(states[0])
+        if row is None:
+            if len(cache) >= _MAX_CACHED_GOALS:
+                cache.clear()
+            row = cache[states[0]] = _state_rows(env, states)
+            row.setflags(write=False)
+        return row
+    return _state_rows(env, states)
+
+
+def _state_rows(env: Env, states: Sequence[State]) -> np.ndarray:
     rows = []
     for s in states:
         if not isinstance(s, State):
