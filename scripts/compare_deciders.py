@@ -21,9 +21,9 @@ import json
 import sys
 
 import numpy as np
+from _errors import reporting
 
 from antplan.anticipation.labels import dataset_checksums, read_shard_env_json, verify_shard
-from antplan.core.errors import AntplanError
 from antplan.domains import env_from_json
 from antplan.experiments.report import bootstrap_sums, percentile_interval
 from antplan.learning.decisions import DecisionScores, choose, decision_scores, summarise_decisions
@@ -93,12 +93,7 @@ def compare(args: argparse.Namespace) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        print(json.dumps(compare(args)))
-    except AntplanError as exc:
-        print(f"antplan: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return reporting(lambda: print(json.dumps(compare(args))))
 
 
 if __name__ == "__main__":

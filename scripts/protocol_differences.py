@@ -29,9 +29,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from _errors import reporting
 
 from antplan.core.errors import AntplanError
-from antplan.core.io import file_sha256, write_json_atomic, write_text_atomic
+from antplan.core.io import check_output_folder, file_sha256, write_json_atomic, write_text_atomic
 from antplan.domains.restaurant.planners.native import WeightedNativePlanner
 from antplan.experiments.evaluate import ExperimentConfig, load_config, load_rows, run_evaluation
 from antplan.experiments.report import Resampled, percentile_interval, sequences
@@ -169,30 +170,36 @@ def markdown(m: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        run, out = Path(args.run), Path(args.output)
-        base = load_config(run / "results")
-        if base.domain != "restaurant":
-            raise AntplanError(f"{run}: a {base.domain} run; expected a restaurant reproduce run")
-        n, k, model = args.envs, args.sequences, str(run / "model.pt")
-        arms = {
-            "held": _arm(base, model, HELD_SEED, n, k, "native"),
-            "train": _arm(base, model, TRAIN_SEED, n, k, "native"),
-            "weighted": _arm(base, model, HELD_SEED, n, k, "weighted"),
-        }
-        if args.other_model:
-            arms["other"] = _arm(base, args.other_model, HELD_SEED, n, k, "native")
-        for name, cfg in arms.items():
-            print(f"protocol: {name}", file=sys.stderr, flush=True)
-            run_evaluation(cfg, out / name, workers=args.workers)
-        m = _measure(out, run, WeightedNativePlanner().weight, bool(args.other_model))
-        write_json_atomic(out / "protocol.json", m)
-        write_text_atomic(out / "protocol.md", markdown(m))
-        print(markdown(m))
-    except AntplanError as exc:
-        print(f"antplan: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return reporting(lambda: _run(args))
+
+
+def _run(args: argparse.Namespace) -> None:
+    """The arms, evaluated (resumable), then the figures written and printed."""
+    run, out = Path(args.run), Path(args.output)
+    if not 2 <= args.envs <= 10_000 or not 1 <= args.sequences <= 10_000:
+        raise AntplanError(
+            f"--envs {args.envs} --sequences {args.sequences}: expected at least 2 maps (the "
+            "intervals resample maps) and 1 sequence"
+        )
+    check_output_folder(out)
+    base = load_config(run / "results")
+    if base.domain != "restaurant":
+        raise AntplanError(f"{run}: a {base.domain} run; expected a restaurant reproduce run")
+    n, k, model = args.envs, args.sequences, str(run / "model.pt")
+    arms = {
+        "held": _arm(base, model, HELD_SEED, n, k, "native"),
+        "train": _arm(base, model, TRAIN_SEED, n, k, "native"),
+        "weighted": _arm(base, model, HELD_SEED, n, k, "weighted"),
+    }
+    if args.other_model:
+        arms["other"] = _arm(base, args.other_model, HELD_SEED, n, k, "native")
+    for name, cfg in arms.items():
+        print(f"protocol: {name}", file=sys.stderr, flush=True)
+        run_evaluation(cfg, out / name, workers=args.workers)
+    m = _measure(out, run, WeightedNativePlanner().weight, bool(args.other_model))
+    write_json_atomic(out / "protocol.json", m)
+    write_text_atomic(out / "protocol.md", markdown(m))
+    print(markdown(m))
 
 
 if __name__ == "__main__":

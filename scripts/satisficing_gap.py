@@ -20,9 +20,9 @@ import statistics
 import sys
 
 import numpy as np
+from _errors import reporting
 
 from antplan.anticipation.cost import draw_tasks
-from antplan.core.errors import AntplanError
 from antplan.domains import get_domain
 from antplan.planning import get_planner
 from antplan.planning.simulate import validate
@@ -90,8 +90,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except AntplanError as exc:
-        print(f"antplan: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    sys.exit(reporting(main))
