@@ -9,7 +9,8 @@ random applicable actions, for states that hold objects, water, coffee and the s
 
 import numpy as np
 
-from antplan.core.types import Capability
+from antplan.core.types import Capability, Status
+from antplan.planning.simulate import validate
 
 BASIC = Capability.SOLVE | Capability.SOLVE_MANY | Capability.COST_MATRIX
 """What a planner that implements only ``solve``, ``solve_many`` and ``cost_matrix`` declares."""
@@ -95,3 +96,13 @@ class PlanCounting:
     def plan_ends(self, env, state, targets):
         self.planned += len(targets)
         return self.inner.plan_ends(env, state, targets)
+
+
+def replayed_cost(planner, env, state, goal) -> int:
+    """``planner``'s plan cost (-1 unsolvable), after replaying the plan at that cost."""
+    r = planner.solve(env, state, goal)
+    if r.status is Status.UNSOLVABLE:
+        return -1
+    assert r.solved, r.stats
+    assert validate(env, state, r.actions, goal).cost == r.cost
+    return r.cost

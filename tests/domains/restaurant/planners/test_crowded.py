@@ -23,7 +23,7 @@ from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
 from antplan.planning.fast_downward import FastDownward
 from antplan.planning.simulate import validate
-from planner_helpers import walk
+from planner_helpers import replayed_cost, walk
 
 DOMAIN = get_domain("restaurant")
 ENV = DOMAIN.generate(20005, DOMAIN.default_config())  # the map of issue 24's failures
@@ -34,12 +34,7 @@ PORTFOLIO = "astar(max([lmcut(),ipdb()]))"
 
 def native_cost(env, state: State, goal) -> int:
     """The native plan's cost (-1 unsolvable), after replaying it at that cost."""
-    r = NATIVE.solve(env, state, goal)
-    if r.status is Status.UNSOLVABLE:
-        return -1
-    assert r.solved, r.stats
-    assert validate(env, state, r.actions, goal).cost == r.cost
-    return r.cost
+    return replayed_cost(NATIVE, env, state, goal)
 
 
 def reference_cost(env, state: State, goal) -> int:

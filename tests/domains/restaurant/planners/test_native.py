@@ -25,9 +25,9 @@ from antplan.domains.restaurant.state import State
 from antplan.domains.restaurant.tasks import Task
 from antplan.planning import cost_matrix, solve_many
 from antplan.planning.fast_downward import LMCUT, FastDownward
-from antplan.planning.simulate import simulate, validate
+from antplan.planning.simulate import simulate
 from markers import requires_fd
-from planner_helpers import walk
+from planner_helpers import replayed_cost, walk
 
 DOMAIN = get_domain("restaurant")
 
@@ -86,12 +86,7 @@ def problems(native, seed: int, n_envs: int, n_states: int, budget: int | None, 
 
 def check_plan(env, native, state, goal) -> int:
     """Solve, replay the plan in the simulator, return the cost (-1 unsolvable)."""
-    r = native.solve(env, state, goal)
-    if r.status is Status.UNSOLVABLE:
-        return -1
-    assert r.solved, r.stats
-    assert validate(env, state, r.actions, goal).cost == r.cost
-    return r.cost
+    return replayed_cost(native, env, state, goal)
 
 
 def test_matches_reference_on_small_problems(native):
