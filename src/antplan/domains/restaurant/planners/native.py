@@ -300,9 +300,10 @@ class NativePlanner:
         self.time_limit = None if time_limit is None else float(time_limit)
 
     def __repr__(self) -> str:
+        weight = "" if self.weight == 1.0 else f", weight={self.weight:g}"
         return (
-            f"NativePlanner(threads={self.threads}, memory_limit_mb={self.memory_limit_mb}, "
-            f"time_limit={self.time_limit})"
+            f"{type(self).__name__}(threads={self.threads}, memory_limit_mb="
+            f"{self.memory_limit_mb}, time_limit={self.time_limit}{weight})"
         )
 
     weight = 1.0
@@ -487,8 +488,3 @@ class WeightedNativePlanner(NativePlanner):
         ):
             raise AntplanError(f"native option 'weight': expected 1 to 100, got {weight!r}")
         self.weight = float(weight)
-
-    def __repr__(self) -> str:
-        return super().__repr__()[:-1].replace("NativePlanner", "WeightedNativePlanner") + (
-            f", weight={self.weight:g})"
-        )
